@@ -1,0 +1,63 @@
+"""Cubic periodic box with Lees–Edwards shear (flow x, gradient y, vorticity z).
+
+The image of a particle one box up in ``y`` sits at ``x + offset`` and moves
+faster by ``gammadot L`` along ``x``; ``offset = gammadot t L`` is kept modulo
+``L``. Positions are stored in the lab frame with lab velocities (affine part
+included), so the only places the shear enters are the minimum image and the
+wrap below.
+
+Tests: ``tests/test_box.py``.
+"""
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def minimum_image(xi, yi, zi, xj, yj, zj, box_length, offset):
+    """Separation ``r_j - r_i`` of the nearest Lees–Edwards image of ``j``.
+
+    Returns ``(rx, ry, rz, image_y)``: ``image_y`` is the number of boxes the
+    chosen image of ``j`` lies *below* ``j`` (``-1, 0, 1``, or more for
+    positions far outside the box). Its velocity is that of ``j`` minus
+    ``image_y * gammadot * L`` along ``x``.
+    """
+    ry = yj - yi
+    image_y = np.floor(ry / box_length + 0.5)
+    ry -= image_y * box_length
+    rx = xj - xi - image_y * offset
+    rx -= box_length * np.floor(rx / box_length + 0.5)
+    rz = zj - zi
+    rz -= box_length * np.floor(rz / box_length + 0.5)
+    return rx, ry, rz, image_y
+
+
+@nb.njit(cache=True)
+def wrap_positions(pos, vel, box_length, offset, gammadot):
+    """Bring every particle into ``[0, L)^3``, in place.
+
+    Crossing the ``y`` boundary upwards moves a particle to the image below:
+    ``y -= L``, ``x -= offset``, ``v_x -= gammadot L`` (and the reverse
+    downwards), so the lab state stays the same physical configuration.
+    """
+    shift_velocity = gammadot * box_length
+    for i in range(pos.shape[0]):
+        cross = np.floor(pos[i, 1] / box_length)
+        if cross != 0.0:
+            pos[i, 1] -= cross * box_length
+            pos[i, 0] -= cross * offset
+            vel[i, 0] -= cross * shift_velocity
+        for d in (0, 2):
+            pos[i, d] -= box_length * np.floor(pos[i, d] / box_length)
+        # floor-based wrapping can round up to exactly L
+        for d in range(3):
+            if pos[i, d] >= box_length:
+                pos[i, d] -= box_length
+            if pos[i, d] < 0.0:
+                pos[i, d] = 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def advance_offset(offset, gammadot, box_length, time_step):
+    """Lees–Edwards offset after one more time step, kept in ``[0, L)``."""
+    offset = offset + gammadot * box_length * time_step
+    return offset - box_length * np.floor(offset / box_length)

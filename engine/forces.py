@@ -1,0 +1,198 @@
+"""Contact forces and torques (MODEL.md Sections 3 and 4).
+
+For a pair in contact (``delta < 1``), the force on ``i`` is
+
+    F_el = -k_e (1 - delta) grad_r delta            (elastic, from V = k_e (1 - delta)^2 / 2)
+    F_dis = -k_d vC,   vC = v_i(r_C) - v_j(r_C)      (dissipative, at the contact point)
+
+with ``v_k(r_C) = v_k + w_k x (r_C - r_k)`` and ``v_j`` the velocity of the
+Lees–Edwards image of ``j``. The force on ``j`` is ``-(F_el + F_dis)``; each
+particle's torque is its arm ``r_C - r_k`` crossed with the force on it, so the
+pair conserves momentum and angular momentum exactly.
+
+With a finite cap ``mu`` the part of ``F_dis`` perpendicular to the contact
+normal is limited to ``mu |F_el|``, its direction kept.
+
+The kernels are compiled once per combination of the literal flags
+``spheroid`` (Perram–Wertheim solve, or the sphere closed form) and ``capped``
+(whether ``mu`` applies), so a sphere scene or an uncapped scene runs code
+that contains neither the solver nor the cap.
+
+Tests: ``tests/test_forces.py``.
+"""
+import numba as nb
+import numpy as np
+
+from .box import minimum_image
+from .contact import sphere_contact, spheroid_contact
+
+
+@nb.njit(cache=True, inline="always")
+def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                 box_length, offset, tolerance, spheroid):
+    """Geometry of listed pair ``k``.
+
+    Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
+    image_y, iterations)``; ``delta = inf`` (and nothing else meaningful) when
+    the bounding spheres do not overlap, which skips the solve. Updates the
+    pair's warm-start ``lam`` for spheroids.
+    """
+    i = first[k]
+    j = partner[k]
+    rx, ry, rz, image_y = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2],
+                                        pos[j, 0], pos[j, 1], pos[j, 2],
+                                        box_length, offset)
+    reach = semi_major[i] + semi_major[j]
+    if rx * rx + ry * ry + rz * rz >= reach * reach:
+        return (np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rx, ry, rz, image_y, 0)
+    if spheroid:
+        (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
+            rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
+            axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j],
+            pair_lam[k], tolerance)
+        pair_lam[k] = lam
+        return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations)
+    delta, gx, gy, gz, ax, ay, az = sphere_contact(rx, ry, rz, semi_major[i],
+                                                   semi_major[j])
+    return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, 0)
+
+
+@nb.njit(cache=True, inline="always")
+def cap_tangential(fx, fy, fz, nx, ny, nz, limit):
+    """Limit the part of ``f`` perpendicular to the unit normal ``n`` to
+    ``limit`` in magnitude, keeping its direction; the normal part is kept."""
+    fn = fx * nx + fy * ny + fz * nz
+    tx = fx - fn * nx
+    ty = fy - fn * ny
+    tz = fz - fn * nz
+    t2 = tx * tx + ty * ty + tz * tz
+    if t2 > limit * limit:
+        scale = limit / np.sqrt(t2)
+        tx *= scale
+        ty *= scale
+        tz *= scale
+    return fn * nx + tx, fn * ny + ty, fn * nz + tz
+
+
+@nb.njit(cache=True, inline="always")
+def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
+                     shear_velocity):
+    """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (MODEL.md 5):
+    ``v_ij = v_i - v_j`` with the image shift and
+    ``vR_ij = w_i x (r_C - r_i) - w_j x (r_C - r_j)``."""
+    # arm of j: r_C - r_j = (r_C - r_i) - r
+    bx = arm_x - rx
+    by = arm_y - ry
+    bz = arm_z - rz
+    tx = vel[i, 0] - vel[j, 0] + image_y * shear_velocity
+    ty = vel[i, 1] - vel[j, 1]
+    tz = vel[i, 2] - vel[j, 2]
+    wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
+    wjx, wjy, wjz = omega[j, 0], omega[j, 1], omega[j, 2]
+    qx = (wiy * arm_z - wiz * arm_y) - (wjy * bz - wjz * by)
+    qy = (wiz * arm_x - wix * arm_z) - (wjz * bx - wjx * bz)
+    qz = (wix * arm_y - wiy * arm_x) - (wjx * by - wjy * bx)
+    return tx, ty, tz, qx, qy, qz
+
+
+@nb.njit(cache=True, parallel=True)
+def pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
+                pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
+                spheroid, capped, pair_force, pair_torque_i, pair_torque_j):
+    """Force on ``i`` and torques on ``i`` and ``j`` for every listed pair.
+
+    Returns the total number of contact-solver iterations (0 for spheres).
+    """
+    shear_velocity = gammadot * box_length
+    iterations_total = 0
+    for k in nb.prange(first.shape[0]):
+        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
+            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+            box_length, offset, tolerance, spheroid)
+        iterations_total += iterations
+        if delta >= 1.0:
+            for d in range(3):
+                pair_force[k, d] = 0.0
+                pair_torque_i[k, d] = 0.0
+                pair_torque_j[k, d] = 0.0
+            continue
+        i = first[k]
+        j = partner[k]
+        elastic = -k_e * (1.0 - delta)
+        fx = elastic * gx
+        fy = elastic * gy
+        fz = elastic * gz
+        tx, ty, tz, qx, qy, qz = contact_velocity(i, j, image_y, ax, ay, az, rx, ry, rz,
+                                                  vel, omega, shear_velocity)
+        dx = -k_d * (tx + qx)
+        dy = -k_d * (ty + qy)
+        dz = -k_d * (tz + qz)
+        if capped:
+            grad_norm = np.sqrt(gx * gx + gy * gy + gz * gz)
+            if grad_norm > 0.0:
+                dx, dy, dz = cap_tangential(dx, dy, dz, gx / grad_norm, gy / grad_norm,
+                                            gz / grad_norm, mu * abs(elastic) * grad_norm)
+        fx += dx
+        fy += dy
+        fz += dz
+        pair_force[k, 0] = fx
+        pair_force[k, 1] = fy
+        pair_force[k, 2] = fz
+        pair_torque_i[k, 0] = ay * fz - az * fy
+        pair_torque_i[k, 1] = az * fx - ax * fz
+        pair_torque_i[k, 2] = ax * fy - ay * fx
+        # torque on j: (arm_i - r) x (-f)
+        bx = ax - rx
+        by = ay - ry
+        bz = az - rz
+        pair_torque_j[k, 0] = -(by * fz - bz * fy)
+        pair_torque_j[k, 1] = -(bz * fx - bx * fz)
+        pair_torque_j[k, 2] = -(bx * fy - by * fx)
+    return iterations_total
+
+
+@nb.njit(cache=True, parallel=True)
+def sum_pair_forces(row_start, col_start, col_pair, pair_force, pair_torque_i,
+                    pair_torque_j, force, torque):
+    """Per-particle totals of the pair terms, in a fixed order (independent of
+    the thread count)."""
+    for i in nb.prange(force.shape[0]):
+        fx = fy = fz = 0.0
+        tx = ty = tz = 0.0
+        for k in range(row_start[i], row_start[i + 1]):
+            fx += pair_force[k, 0]
+            fy += pair_force[k, 1]
+            fz += pair_force[k, 2]
+            tx += pair_torque_i[k, 0]
+            ty += pair_torque_i[k, 1]
+            tz += pair_torque_i[k, 2]
+        for m in range(col_start[i], col_start[i + 1]):
+            k = col_pair[m]
+            fx -= pair_force[k, 0]
+            fy -= pair_force[k, 1]
+            fz -= pair_force[k, 2]
+            tx += pair_torque_j[k, 0]
+            ty += pair_torque_j[k, 1]
+            tz += pair_torque_j[k, 2]
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        torque[i, 0] = tx
+        torque[i, 1] = ty
+        torque[i, 2] = tz
+
+
+@nb.njit(cache=True)
+def elastic_energy(first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                   box_length, offset, k_e, tolerance, spheroid):
+    """Total elastic energy ``sum_contacts k_e (1 - delta)^2 / 2`` and the
+    number of contacts."""
+    energy = 0.0
+    contacts = 0
+    for k in range(first.shape[0]):
+        delta = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                             pair_lam, box_length, offset, tolerance, spheroid)[0]
+        if delta < 1.0:
+            energy += 0.5 * k_e * (1.0 - delta) ** 2
+            contacts += 1
+    return energy, contacts

@@ -1,0 +1,216 @@
+"""Verlet neighbour list built from a cell list under Lees–Edwards shear.
+
+A pair ``(i, j)``, ``i < j``, is listed when its bounding spheres (radius =
+semi-major axis) come within ``skin`` of each other:
+``|r_ij| < a_i + a_j + skin``. Only listed pairs are ever tested for contact,
+and only those whose bounding spheres overlap are passed to the contact solver.
+
+The list is stored as a half list in CSR form (``row_start[i] ..
+row_start[i+1]`` indexes the partners ``j > i`` of ``i``, sorted), plus the
+transposed index (the pairs in which ``i`` is the second member), so that the
+per-particle sums of pair forces run in a fixed order: results do not depend
+on the number of threads.
+
+Rebuild criterion (see ``needs_rebuild``): between rebuilds the separation of a
+pair changes by ``u_j - u_i + dgamma (r_ij^0)_y x`` where ``u`` is each
+particle's displacement minus the affine shift ``dgamma y^0 x`` since the
+build. The affine part stretches no separation by less than the smallest
+singular value ``s(dgamma) = sqrt(1 + dgamma^2/4) - dgamma/2`` of the shear, so
+no unlisted pair can touch while
+``2 max|u| < s(dgamma) (c + skin) - c`` with ``c`` the largest
+``a_i + a_j``.
+
+Tests: ``tests/test_neighbours.py`` (equality with brute force after large
+strains, the rebuild criterion never misses a contact).
+"""
+import numba as nb
+import numpy as np
+
+from .box import minimum_image
+
+
+@nb.njit(cache=True)
+def _cell_of(coordinate, cell_width, cells):
+    c = int(coordinate / cell_width)
+    if c >= cells:
+        c = cells - 1
+    if c < 0:
+        c = 0
+    return c
+
+
+@nb.njit(cache=True)
+def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
+                        cells, cell_width, cell_start, cell_members, out):
+    """Write the partners ``j > i`` of ``i`` found through the cell list into
+    ``out``; return how many. Cells in the ``y`` layer across the sheared
+    boundary are searched around ``x_i -/+ offset`` (the images there are
+    displaced by the offset)."""
+    count = 0
+    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+    cy0 = _cell_of(yi, cell_width, cells)
+    cz0 = _cell_of(zi, cell_width, cells)
+    for dcy in range(-1, 2):
+        cy = cy0 + dcy
+        x_search = xi
+        if cy < 0:
+            cy += cells
+            x_search = xi + offset
+        elif cy >= cells:
+            cy -= cells
+            x_search = xi - offset
+        x_search -= box_length * np.floor(x_search / box_length)
+        cx0 = _cell_of(x_search, cell_width, cells)
+        for dcz in range(-1, 2):
+            cz = (cz0 + dcz) % cells
+            for dcx in range(-1, 2):
+                cx = (cx0 + dcx) % cells
+                cell = (cx * cells + cy) * cells + cz
+                for m in range(cell_start[cell], cell_start[cell + 1]):
+                    j = cell_members[m]
+                    if j <= i:
+                        continue
+                    rx, ry, rz, _ = minimum_image(xi, yi, zi, pos[j, 0], pos[j, 1],
+                                                  pos[j, 2], box_length, offset)
+                    reach = bounding_radius[i] + bounding_radius[j] + skin
+                    if rx * rx + ry * ry + rz * rz < reach * reach:
+                        out[count] = j
+                        count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def _all_partners(i, pos, bounding_radius, skin, box_length, offset, out):
+    """Brute-force partners ``j > i`` of ``i`` (the reference, and the search
+    for boxes too small for a 3x3x3 cell grid)."""
+    count = 0
+    for j in range(i + 1, pos.shape[0]):
+        rx, ry, rz, _ = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0],
+                                      pos[j, 1], pos[j, 2], box_length, offset)
+        reach = bounding_radius[i] + bounding_radius[j] + skin
+        if rx * rx + ry * ry + rz * rz < reach * reach:
+            out[count] = j
+            count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force):
+    """Half Verlet list of all pairs with ``|r_ij| < a_i + a_j + skin``.
+
+    ``pos`` must be wrapped into the box. Returns ``(row_start, partner)``:
+    the partners of ``i`` are ``partner[row_start[i]:row_start[i+1]]``, all
+    ``> i`` and sorted.
+    """
+    n = pos.shape[0]
+    reach_max = 2.0 * bounding_radius.max() + skin
+    cells = int(box_length / reach_max)
+    use_cells = (not brute_force) and cells >= 3
+    cell_width = box_length / cells if use_cells else box_length
+    if use_cells:
+        cell_count = cells * cells * cells
+        cell_of_particle = np.empty(n, dtype=np.int64)
+        counts = np.zeros(cell_count + 1, dtype=np.int64)
+        for i in range(n):
+            c = (_cell_of(pos[i, 0], cell_width, cells) * cells
+                 + _cell_of(pos[i, 1], cell_width, cells)) * cells \
+                + _cell_of(pos[i, 2], cell_width, cells)
+            cell_of_particle[i] = c
+            counts[c + 1] += 1
+        cell_start = np.cumsum(counts)
+        fill = cell_start[:-1].copy()
+        cell_members = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            c = cell_of_particle[i]
+            cell_members[fill[c]] = i
+            fill[c] += 1
+    else:
+        cell_start = np.zeros(1, dtype=np.int64)
+        cell_members = np.zeros(1, dtype=np.int64)
+
+    row_start = np.zeros(n + 1, dtype=np.int64)
+    capacity = 64 * n
+    partner = np.empty(capacity, dtype=np.int64)
+    scratch = np.empty(n, dtype=np.int64)
+    total = 0
+    for i in range(n):
+        if use_cells:
+            count = _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
+                                        cells, cell_width, cell_start, cell_members,
+                                        scratch)
+        else:
+            count = _all_partners(i, pos, bounding_radius, skin, box_length, offset,
+                                  scratch)
+        if total + count > capacity:
+            capacity = 2 * (total + count)
+            grown = np.empty(capacity, dtype=np.int64)
+            grown[:total] = partner[:total]
+            partner = grown
+        partner[total:total + count] = np.sort(scratch[:count])
+        total += count
+        row_start[i + 1] = total
+    return row_start, partner[:total].copy()
+
+
+@nb.njit(cache=True)
+def transpose_pairs(row_start, partner, n):
+    """For each particle, the indices of the pairs in which it is the second
+    member (``j``), in increasing pair order. Returns ``(col_start, col_pair)``
+    and ``first`` (the first member of every pair)."""
+    npairs = partner.shape[0]
+    first = np.empty(npairs, dtype=np.int64)
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        for k in range(row_start[i], row_start[i + 1]):
+            first[k] = i
+            counts[partner[k] + 1] += 1
+    col_start = np.cumsum(counts)
+    fill = col_start[:-1].copy()
+    col_pair = np.empty(npairs, dtype=np.int64)
+    for k in range(npairs):
+        j = partner[k]
+        col_pair[fill[j]] = k
+        fill[j] += 1
+    return col_start, col_pair, first
+
+
+@nb.njit(cache=True)
+def carry_over(old_row_start, old_partner, old_values, new_row_start, new_partner,
+               default_values):
+    """Per-pair values (the warm-start ``lam*``) from the old list to the new:
+    pairs present in both keep their value, new pairs take the default."""
+    out = default_values.copy()
+    n = new_row_start.shape[0] - 1
+    for i in range(n):
+        a = old_row_start[i]
+        a_end = old_row_start[i + 1]
+        for k in range(new_row_start[i], new_row_start[i + 1]):
+            j = new_partner[k]
+            while a < a_end and old_partner[a] < j:
+                a += 1
+            if a < a_end and old_partner[a] == j:
+                out[k] = old_values[a]
+    return out
+
+
+@nb.njit(cache=True)
+def max_nonaffine_displacement(pos, reference_pos, strain_since_build):
+    """``max_i |r_i - r_i^0 - dgamma y_i^0 x|`` over unwrapped positions."""
+    largest = 0.0
+    for i in range(pos.shape[0]):
+        dx = pos[i, 0] - reference_pos[i, 0] - strain_since_build * reference_pos[i, 1]
+        dy = pos[i, 1] - reference_pos[i, 1]
+        dz = pos[i, 2] - reference_pos[i, 2]
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 > largest:
+            largest = d2
+    return np.sqrt(largest)
+
+
+@nb.njit(cache=True, inline="always")
+def needs_rebuild(max_displacement, strain_since_build, largest_reach, skin, margin):
+    """True once an unlisted pair could come within contact range (module
+    docstring); ``margin`` covers the predictor's excursion inside a step."""
+    s = np.sqrt(1.0 + 0.25 * strain_since_build * strain_since_build) \
+        - 0.5 * strain_since_build
+    return 2.0 * max_displacement + margin >= s * (largest_reach + skin) - largest_reach

@@ -1,0 +1,229 @@
+"""The Python front end: a ``System`` holds the state of one scene and drives
+the compiled kernels.
+
+    >>> from engine import Scene, System
+    >>> system = System.create(Scene(N=128, alpha=1.02, phi=0.6, gammadot=1e-3))
+    >>> system.advance_strain(0.01)
+    >>> system.strain
+    0.01...
+
+The state is plain arrays (``pos``, ``vel``, ``omega``, ``quat``, ...); lab
+frame throughout, angular velocities included. ``state()`` returns
+everything a bit-for-bit continuation needs (neighbour list and warm starts
+included), and ``System(scene, state)`` restores it.
+"""
+import math
+
+import numpy as np
+
+from . import integrate, neighbours
+from .box import wrap_positions
+from .forces import elastic_energy
+from .particles import Particles
+from .scene import Scene
+
+#: Fraction of the skin kept in reserve for the predictor's excursion within
+#: a step (see ``neighbours.needs_rebuild``).
+REBUILD_MARGIN_FRACTION = 0.1
+
+#: Arrays and scalars that make up the dynamical state.
+STATE_ARRAYS = ("pos", "vel", "omega", "quat", "force", "torque", "row_start",
+                "partner", "pair_lam", "build_pos")
+STATE_SCALARS = ("step", "offset", "strain_since_build", "strain_start")
+
+
+class System:
+    """One simulation of a ``Scene``.
+
+    Create a fresh random start with ``System.create(scene)`` or restore a
+    saved state with ``System(scene, state)``.
+    """
+
+    def __init__(self, scene, state):
+        if not isinstance(scene, Scene):
+            raise TypeError("System needs a Scene")
+        self.scene = scene
+        self.particles = Particles.of(scene)
+        self.box_length = scene.box_length
+        n = scene.N
+        for name, shape in (("pos", (n, 3)), ("vel", (n, 3)), ("omega", (n, 3))):
+            arr = np.asarray(state[name], dtype=np.float64)
+            if arr.shape != shape:
+                raise ValueError(f"state: {name} has shape {arr.shape}, expected {shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"state: {name} contains NaN or Inf")
+        self.pos = np.array(state["pos"], dtype=np.float64)
+        self.vel = np.array(state["vel"], dtype=np.float64)
+        self.omega = np.array(state["omega"], dtype=np.float64)
+        if scene.is_sphere:
+            self.quat = np.zeros((0, 4))
+        else:
+            quat = np.array(state["quat"], dtype=np.float64)
+            if quat.shape != (n, 4):
+                raise ValueError(f"state: quat has shape {quat.shape}, expected {(n, 4)}")
+            self.quat = quat / np.linalg.norm(quat, axis=1)[:, None]
+        self.step = int(state.get("step", 0))
+        self.offset = float(state.get("offset", 0.0))
+        self.strain_start = float(state.get("strain_start", 0.0))
+        self.solver_iterations = 0
+        self.force_evaluations = 0
+
+        self._particle_work = np.zeros((5, n, 3))
+        self._body_rates = np.zeros((n if not scene.is_sphere else 0,
+                                     integrate.BODY_RATE_COLUMNS))
+        if "row_start" in state:
+            self.row_start = np.array(state["row_start"], dtype=np.int64)
+            self.partner = np.array(state["partner"], dtype=np.int64)
+            self.pair_lam = np.array(state["pair_lam"], dtype=np.float64)
+            self.build_pos = np.array(state["build_pos"], dtype=np.float64)
+            self.strain_since_build = float(state["strain_since_build"])
+            self._index_pairs()
+        else:
+            self.row_start = np.zeros(n + 1, dtype=np.int64)
+            self.partner = np.zeros(0, dtype=np.int64)
+            self.pair_lam = np.zeros(0)
+            self.rebuild_neighbours()
+        if "force" in state:
+            self.force = np.array(state["force"], dtype=np.float64)
+            self.torque = np.array(state["torque"], dtype=np.float64)
+        else:
+            self.force = np.zeros((n, 3))
+            self.torque = np.zeros((n, 3))
+            self.evaluate_forces()
+
+    # -- construction ------------------------------------------------------------
+    @classmethod
+    def create(cls, scene, relax=True):
+        """A reproducible random start at the scene's density (see
+        ``engine.prepare``), with the affine velocity profile."""
+        from .prepare import initial_state
+        return cls(scene, initial_state(scene, relax_overlaps=relax))
+
+    # -- time --------------------------------------------------------------------
+    @property
+    def time(self):
+        """Time since the start of this system's trajectory, in t0."""
+        return self.step * self.scene.dt
+
+    @property
+    def strain(self):
+        """Accumulated strain ``gamma = gamma_0 + gammadot t``."""
+        return self.strain_start + self.scene.gammadot * self.time
+
+    def advance_steps(self, steps):
+        """Advance by a number of time steps."""
+        scene = self.scene
+        p = self.particles
+        remaining = int(steps)
+        while remaining > 0:
+            done, self.offset, self.strain_since_build, rebuild, iterations = \
+                integrate.advance(
+                    remaining, scene.dt, self.pos, self.vel, self.omega, self.quat,
+                    self.force, self.torque, p.mass, p.inertia_axial,
+                    p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
+                    self.partner, self._first, self._col_start, self._col_pair,
+                    self.pair_lam, self._pair_work, self._particle_work,
+                    self._body_rates, self.build_pos, self.strain_since_build,
+                    scene.skin, REBUILD_MARGIN_FRACTION * scene.skin, self.box_length,
+                    self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
+                    scene.contact_tolerance, not scene.is_sphere, scene.capped,
+                    scene.integrator == "heun")
+            self.solver_iterations += iterations
+            self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
+            self.step += done
+            remaining -= done
+            if rebuild:
+                self.rebuild_neighbours()
+
+    def steps_for_strain(self, strain):
+        """Number of steps that covers ``strain`` at this scene's shear rate."""
+        if self.scene.gammadot == 0.0:
+            raise ValueError("a strain cannot be reached at gammadot = 0")
+        return max(1, int(math.ceil(strain / (self.scene.gammadot * self.scene.dt)
+                                    - 1e-9)))
+
+    def advance_strain(self, strain):
+        """Advance by (at least) a strain ``strain``, a whole number of steps."""
+        self.advance_steps(self.steps_for_strain(strain))
+
+    # -- neighbours and forces ---------------------------------------------------
+    def rebuild_neighbours(self):
+        """Wrap positions into the box and rebuild the Verlet list, carrying the
+        warm-start ``lam`` of pairs that stay listed."""
+        scene = self.scene
+        wrap_positions(self.pos, self.vel, self.box_length, self.offset, scene.gammadot)
+        row_start, partner = neighbours.build_pair_list(
+            self.pos, self.particles.semi_major, scene.skin, self.box_length,
+            self.offset, False)
+        d = self.particles.diameter
+        first = np.repeat(np.arange(scene.N), np.diff(row_start))
+        default_lam = d[first] / (d[first] + d[partner])
+        self.pair_lam = neighbours.carry_over(self.row_start, self.partner,
+                                              self.pair_lam, row_start, partner,
+                                              default_lam)
+        self.row_start, self.partner = row_start, partner
+        self.build_pos = self.pos.copy()
+        self.strain_since_build = 0.0
+        self._index_pairs()
+
+    def _index_pairs(self):
+        self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
+            self.row_start, self.partner, self.scene.N)
+        self._pair_work = np.zeros((3, self.partner.shape[0], 3))
+
+    def evaluate_forces(self):
+        """Forces and torques at the current state, into ``force``/``torque``."""
+        scene = self.scene
+        p = self.particles
+        self.solver_iterations += integrate.evaluate_forces(
+            self.pos, self.vel, self.omega, self.quat, self._particle_work[0],
+            p.semi_major, p.semi_minor, self.row_start, self.partner, self._first,
+            self._col_start, self._col_pair, self.pair_lam, self._pair_work,
+            self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d,
+            scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped,
+            self.force, self.torque)
+        return self.force, self.torque
+
+    # -- readouts ----------------------------------------------------------------
+    @property
+    def axis(self):
+        """Unit symmetry axes ``u_i`` (lab frame); ``x`` for spheres."""
+        if self.scene.is_sphere:
+            axis = np.zeros((self.scene.N, 3))
+            axis[:, 0] = 1.0
+            return axis
+        axis = np.empty((self.scene.N, 3))
+        integrate.symmetry_axes(self.quat, axis)
+        return axis
+
+    def pair_count(self):
+        return self.partner.shape[0]
+
+    def elastic_energy(self):
+        """Total elastic energy and the number of contacts."""
+        scene = self.scene
+        return elastic_energy(self._first, self.partner, self.pos, self.axis,
+                              self.particles.semi_major, self.particles.semi_minor,
+                              self.pair_lam.copy(), self.box_length, self.offset,
+                              scene.k_e, scene.contact_tolerance, not scene.is_sphere)
+
+    def kinetic_energy(self):
+        """Translational plus rotational kinetic energy (lab velocities)."""
+        p = self.particles
+        translational = 0.5 * np.sum(p.mass[:, None] * self.vel ** 2)
+        if self.scene.is_sphere:
+            rotational = 0.5 * np.sum(p.inertia_axial[:, None] * self.omega ** 2)
+        else:
+            axis = self.axis
+            w_axial = np.einsum("ij,ij->i", self.omega, axis)
+            w_perp2 = np.einsum("ij,ij->i", self.omega, self.omega) - w_axial ** 2
+            rotational = 0.5 * np.sum(p.inertia_axial * w_axial ** 2
+                                      + p.inertia_transverse * w_perp2)
+        return translational + rotational
+
+    def state(self):
+        """Copies of every array and scalar of the dynamical state."""
+        out = {name: np.array(getattr(self, name)) for name in STATE_ARRAYS}
+        for name in STATE_SCALARS:
+            out[name] = getattr(self, name)
+        return out
