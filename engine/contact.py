@@ -137,7 +137,8 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
 
     Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, lam,
     iterations)``; ``arm`` is the contact point relative to the centre of
-    ``i``. Coincident centres give ``delta = 0`` with a zero gradient.
+    ``i``; ``lam`` is the value the geometry was computed at (within
+    ``tolerance`` of ``lam*``), the next warm start. Coincident centres give ``delta = 0`` with a zero gradient.
     """
     bi2 = semi_minor_i * semi_minor_i
     bj2 = semi_minor_j * semi_minor_j

@@ -22,6 +22,7 @@ Tests: ``tests/test_forces.py``.
 """
 import numba as nb
 import numpy as np
+from numba import literally
 
 from .box import minimum_image
 from .contact import sphere_contact, spheroid_contact
@@ -187,6 +188,7 @@ def elastic_energy(first, partner, pos, axis, semi_major, semi_minor, pair_lam,
                    box_length, offset, k_e, tolerance, spheroid):
     """Total elastic energy ``sum_contacts k_e (1 - delta)^2 / 2`` and the
     number of contacts."""
+    spheroid = literally(spheroid)
     energy = 0.0
     contacts = 0
     for k in range(first.shape[0]):

@@ -29,6 +29,7 @@ scaling, momentum and angular momentum conservation, symmetric top).
 """
 import numba as nb
 import numpy as np
+from numba import literally
 
 from .box import advance_offset
 from .forces import pair_forces, sum_pair_forces
@@ -52,7 +53,11 @@ def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor,
                     row_start, partner, first, col_start, col_pair, pair_lam,
                     pair_work, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
                     spheroid, capped, force, torque):
-    """Forces and torques on every particle. Returns solver iterations."""
+    """Forces and torques on every particle. Returns solver iterations.
+
+    ``spheroid`` and ``capped`` are compiled as literals: one machine-code
+    variant per combination, with the other branches removed."""
+    spheroid, capped = literally(spheroid), literally(capped)
     if spheroid:
         symmetry_axes(quat, axis)
     iterations = pair_forces(first, partner, pos, vel, omega, axis, semi_major,
@@ -260,7 +265,11 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
 
     Returns ``(steps_done, offset, strain_since_build, rebuild_needed,
     solver_iterations)``.
+
+    ``spheroid``, ``capped`` and ``heun`` are compiled as literals, so a
+    scene runs a kernel that contains only the effects it calls for.
     """
+    spheroid, capped, heun = literally(spheroid), literally(capped), literally(heun)
     axis = particle_work[0]
     pos_p = particle_work[1]
     vel_p = particle_work[2]

@@ -16,9 +16,10 @@ import numpy as np
 from .neighbours import max_nonaffine_displacement, needs_rebuild
 from .rotation import random_quaternions
 
-#: FIRE parameters (the values recommended by Bitzek et al.).
-FIRE_DT_START = 0.05
-FIRE_DT_MAX = 0.5
+#: FIRE parameters: those recommended by Bitzek et al., with a maximum step
+#: small enough for the contact stiffness (larger ones were seen to oscillate).
+FIRE_DT_START = 0.02
+FIRE_DT_MAX = 0.1
 FIRE_MIN_STEPS = 5
 FIRE_DT_GROW = 1.1
 FIRE_DT_SHRINK = 0.5
@@ -51,10 +52,15 @@ def relax(scene, state, max_iterations=4000, force_tolerance=1e-9):
     mix = FIRE_MIX_START
     since_negative = 0
     largest_reach = 2.0 * system.particles.semi_major.max()
+    # Rotations are relaxed in the coordinate a*theta (arc length at the tip),
+    # whose generalised force is T/a: its stiffness matches the translational
+    # one, so one FIRE step size suits both.
+    lever = system.particles.semi_major[:, None]
     max_force = np.inf
     iteration = 0
     for iteration in range(1, max_iterations + 1):
         force, torque = system.evaluate_forces()
+        torque = torque / lever
         max_force = np.abs(force).max()
         if spheroid:
             max_force = max(max_force, np.abs(torque).max())
@@ -82,7 +88,7 @@ def relax(scene, state, max_iterations=4000, force_tolerance=1e-9):
             spin[:] = 0.0
         system.pos += dt * velocity
         if spheroid:
-            _turn(system.quat, dt * spin)
+            _turn(system.quat, dt * spin / lever)
         displacement = max_nonaffine_displacement(system.pos, system.build_pos, 0.0)
         if needs_rebuild(displacement, 0.0, largest_reach, scene.skin, 0.0):
             system.rebuild_neighbours()

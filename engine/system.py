@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from . import integrate, neighbours
+from . import integrate, neighbours, specialise
 from .box import wrap_positions
 from .forces import elastic_energy
 from .particles import Particles
@@ -117,8 +117,8 @@ class System:
         remaining = int(steps)
         while remaining > 0:
             done, self.offset, self.strain_since_build, rebuild, iterations = \
-                integrate.advance(
-                    remaining, scene.dt, self.pos, self.vel, self.omega, self.quat,
+                specialise.call(
+                    integrate.advance, remaining, scene.dt, self.pos, self.vel, self.omega, self.quat,
                     self.force, self.torque, p.mass, p.inertia_axial,
                     p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
                     self.partner, self._first, self._col_start, self._col_pair,
@@ -175,8 +175,8 @@ class System:
         """Forces and torques at the current state, into ``force``/``torque``."""
         scene = self.scene
         p = self.particles
-        self.solver_iterations += integrate.evaluate_forces(
-            self.pos, self.vel, self.omega, self.quat, self._particle_work[0],
+        self.solver_iterations += specialise.call(
+            integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat, self._particle_work[0],
             p.semi_major, p.semi_minor, self.row_start, self.partner, self._first,
             self._col_start, self._col_pair, self.pair_lam, self._pair_work,
             self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d,
@@ -202,7 +202,7 @@ class System:
     def elastic_energy(self):
         """Total elastic energy and the number of contacts."""
         scene = self.scene
-        return elastic_energy(self._first, self.partner, self.pos, self.axis,
+        return specialise.call(elastic_energy, self._first, self.partner, self.pos, self.axis,
                               self.particles.semi_major, self.particles.semi_minor,
                               self.pair_lam.copy(), self.box_length, self.offset,
                               scene.k_e, scene.contact_tolerance, not scene.is_sphere)

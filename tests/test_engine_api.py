@@ -1,0 +1,91 @@
+"""The engine's front end: reproducibility, specialisation, the bench command."""
+import json
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+
+from engine import Scene, System
+from engine import integrate
+
+SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
+SPHEROIDS = Scene(N=128, alpha=1.5, phi=0.62, gammadot=1e-2, dt=0.05)
+
+
+def _run(scene, steps, threads):
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System.create(scene)
+        system.advance_steps(steps)
+        return system
+    finally:
+        numba.set_num_threads(previous)
+
+
+@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS], ids=["spheres", "spheroids"])
+def test_same_seed_same_trajectory_any_thread_count(scene):
+    """Pair terms are summed per particle in a fixed order, so a run is
+    determined by its scene alone: bit for bit on 1 or 2 threads."""
+    one = _run(scene, 300, 1)
+    two = _run(scene, 300, min(2, numba.config.NUMBA_NUM_THREADS))
+    for name in ("pos", "vel", "omega", "quat"):
+        assert np.array_equal(getattr(one, name), getattr(two, name)), name
+
+
+def test_different_seed_different_start():
+    a = System.create(SPHERES)
+    b = System.create(SPHERES.replace(seed=2))
+    assert not np.allclose(a.pos, b.pos)
+
+
+def test_sphere_scene_does_no_root_finding_and_carries_no_orientation():
+    """Spheres take the closed-form contact: no solver iterations, no
+    quaternions; spheroids do iterate."""
+    spheres = _run(SPHERES, 50, 1)
+    assert spheres.solver_iterations == 0
+    assert spheres.quat.shape == (0, 4)
+    spheroids = _run(SPHEROIDS, 50, 1)
+    assert spheroids.solver_iterations > 0
+    assert spheroids.quat.shape == (SPHEROIDS.N, 4)
+
+
+def test_kernels_are_specialised_by_literal_flags():
+    """The scene's effects are compile-time constants of the step kernel, so
+    no per-pair branch on them remains."""
+    _run(SPHERES, 1, 1)
+    signatures = [str(sig) for sig in integrate.advance.signatures]
+    assert signatures and all("Literal[bool]" in sig for sig in signatures)
+
+
+def test_strain_bookkeeping():
+    system = System.create(SPHERES)
+    system.advance_strain(0.05)
+    steps = int(np.ceil(0.05 / (SPHERES.gammadot * SPHERES.dt) - 1e-9))
+    assert system.step == steps
+    assert system.strain == pytest.approx(0.05)
+    expected_offset = (0.05 * system.box_length) % system.box_length
+    assert system.offset == pytest.approx(expected_offset, rel=1e-12)
+
+
+def test_bench_prints_one_json_line_per_scene():
+    out = subprocess.run(
+        [sys.executable, "-m", "engine", "bench", "--N", "128", "--phi", "0.6",
+         "--alpha", "1.0", "--alpha", "1.2", "--seconds", "0.2", "--warmup-steps", "10",
+         "--threads", "1"],
+        capture_output=True, text=True, timeout=300, check=True)
+    lines = [json.loads(line) for line in out.stdout.strip().splitlines()]
+    assert [line["alpha"] for line in lines] == [1.0, 1.2]
+    for line in lines:
+        assert line["particle_steps_per_second"] > 0
+        assert line["threads"] == 1
+
+
+def test_bench_bad_input_is_one_line_error():
+    out = subprocess.run([sys.executable, "-m", "engine", "bench", "--alpha", "0.5"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0
+    assert "alpha" in out.stderr and "Traceback" not in out.stderr
