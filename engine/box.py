@@ -41,19 +41,23 @@ def wrap_positions(pos, vel, box_length, offset, gammadot):
     """
     shift_velocity = gammadot * box_length
     for i in range(pos.shape[0]):
-        cross = np.floor(pos[i, 1] / box_length)
+        y = pos[i, 1]
+        cross = np.floor(y / box_length)
+        y_new = y - cross * box_length
+        # A particle a hair below a boundary gives y - cross L == L in
+        # floating point: it then belongs to the next image (at y = 0).
+        if y_new >= box_length:
+            cross += 1.0
+            y_new = 0.0
+        elif y_new < 0.0:
+            y_new = 0.0
+        pos[i, 1] = y_new
         if cross != 0.0:
-            pos[i, 1] -= cross * box_length
             pos[i, 0] -= cross * offset
             vel[i, 0] -= cross * shift_velocity
         for d in (0, 2):
-            pos[i, d] -= box_length * np.floor(pos[i, d] / box_length)
-        # floor-based wrapping can round up to exactly L
-        for d in range(3):
-            if pos[i, d] >= box_length:
-                pos[i, d] -= box_length
-            if pos[i, d] < 0.0:
-                pos[i, d] = 0.0
+            wrapped = pos[i, d] - box_length * np.floor(pos[i, d] / box_length)
+            pos[i, d] = wrapped if 0.0 <= wrapped < box_length else 0.0
 
 
 @nb.njit(cache=True, inline="always")

@@ -300,12 +300,52 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
     Raises ``RunError``, ``checkpoint.CheckpointError``,
     ``output.OutputError`` or ``SceneError`` with one-line messages.
     """
+    stop = _StopFlag()
+    if handle_signals:
+        stop.install()
+    lock = _lock(Path(out))
+    try:
+        return _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time,
+                        progress, log, stop, stop_after_steps, threads, initial_state)
+    finally:
+        if lock is not None:
+            lock.close()
+        if handle_signals:
+            stop.restore()
+
+
+def _lock(out):
+    """An exclusive lock on ``.<out>.lock`` next to the output, so that two
+    processes never run (and checkpoint) the same run at once; released by
+    the operating system when the process dies, even by SIGKILL."""
+    import fcntl
+
+    if not out.parent.is_dir():
+        return None  # reported by _execute
+    path = out.with_name(f".{out.name}.lock")
+    try:
+        handle = open(path, "a")
+    except OSError:
+        return None  # unwritable folder: reported by _execute
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise RunError(f"another process is running {out} (lock {path})") from None
+    return handle
+
+
+def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, progress,
+             log, stop, stop_after_steps, threads, initial_state):
     session_start = time.perf_counter()
     if not isinstance(scene, Scene):
         raise TypeError("execute needs a Scene")
     if not isinstance(spec, RunSpec):
         raise TypeError("execute needs a RunSpec")
     if threads is not None:
+        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
+            raise RunError(f"run: threads = {threads} must lie in [1, "
+                           f"{numba.config.NUMBA_NUM_THREADS}] (NUMBA_NUM_THREADS)")
         numba.set_num_threads(int(threads))
     log = log or (lambda message: None)
     out = Path(out)
@@ -378,13 +418,17 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
             checkpoint.unlink()
         system = System(scene, init_state) if init_state is not None \
             else System.create(scene)
+    # temporary files of a writer killed mid-write (their names carry its pid)
+    for stale in list(checkpoint.parent.glob(f".{checkpoint.name}.tmp*")) \
+            + list(folder.glob(f".{out.name}.tmp*")):
+        try:
+            stale.unlink()
+        except OSError:
+            pass
     start_strain = float(system.strain - step * scene.gammadot * scene.dt)
     sampler = measure.Sampler(scene, spec.measure)
     preparation_time = time.perf_counter() - session_start
 
-    stop = _StopFlag()
-    if handle_signals:
-        stop.install()
     counters = dict(previous)
     counters["preparation_time"] += preparation_time
     stepping_time = 0.0
@@ -413,67 +457,64 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
         last_checkpoint = time.perf_counter()
         longest_checkpoint = max(longest_checkpoint, last_checkpoint - begin)
 
-    try:
-        while step < schedule.total_steps:
-            if stop.signal is not None:
+    while step < schedule.total_steps:
+        if stop.signal is not None:
+            status = "stopped"
+            reason = f"signal {signal.Signals(stop.signal).name}"
+            break
+        if stop_after_steps is not None and step >= stop_after_steps:
+            status, reason = "stopped", f"stop_after_steps = {stop_after_steps}"
+            break
+        target = _next_event(schedule, step, stop_after_steps)
+        if speed is not None:
+            target = min(target, step + max(1, int(CHUNK_SECONDS * speed)))
+        else:
+            target = min(target, step + 10)
+        if max_wall_time is not None:
+            elapsed = time.perf_counter() - session_start
+            predicted = (target - step) / speed if speed else 0.0
+            needed = STOP_SAFETY * (max(predicted, longest_chunk)
+                                    + longest_checkpoint) + 0.1
+            if elapsed + needed > max_wall_time:
                 status = "stopped"
-                reason = f"signal {signal.Signals(stop.signal).name}"
+                reason = f"max_wall_time = {max_wall_time:g} s"
                 break
-            if stop_after_steps is not None and step >= stop_after_steps:
-                status, reason = "stopped", f"stop_after_steps = {stop_after_steps}"
-                break
-            target = _next_event(schedule, step, stop_after_steps)
-            if speed is not None:
-                target = min(target, step + max(1, int(CHUNK_SECONDS * speed)))
-            else:
-                target = min(target, step + 10)
-            if max_wall_time is not None:
-                elapsed = time.perf_counter() - session_start
-                predicted = (target - step) / speed if speed else 0.0
-                needed = STOP_SAFETY * (max(predicted, longest_chunk)
-                                        + longest_checkpoint) + 0.1
-                if elapsed + needed > max_wall_time:
-                    status = "stopped"
-                    reason = f"max_wall_time = {max_wall_time:g} s"
-                    break
+        begin = time.perf_counter()
+        system.advance_steps(target - step)
+        chunk_time = time.perf_counter() - begin
+        stepping_time += chunk_time
+        longest_chunk = max(longest_chunk, chunk_time)
+        session_steps += target - step
+        speed = session_steps / stepping_time if stepping_time > 0 else None
+        step = target
+        if step > schedule.warmup_steps \
+                and (step - schedule.warmup_steps) % schedule.sample_steps == 0:
             begin = time.perf_counter()
-            system.advance_steps(target - step)
-            chunk_time = time.perf_counter() - begin
-            stepping_time += chunk_time
-            longest_chunk = max(longest_chunk, chunk_time)
-            session_steps += target - step
-            speed = session_steps / stepping_time if stepping_time > 0 else None
-            step = target
-            if step > schedule.warmup_steps \
-                    and (step - schedule.warmup_steps) % schedule.sample_steps == 0:
-                begin = time.perf_counter()
-                values = sampler.sample(system)
-                for name in names:
-                    series[name].append(values[name])
-                strains.append(system.strain)
-                sampling_time += time.perf_counter() - begin
-            if progress is not None:
-                left = (schedule.total_steps - step) / speed if speed else math.nan
-                progress("warm-up" if step <= schedule.warmup_steps else "production",
-                         step, schedule.total_steps,
-                         step * scene.gammadot * scene.dt,
-                         schedule.total_steps * scene.gammadot * scene.dt,
-                         scene.N * speed if speed else math.nan, left)
-            if step < schedule.total_steps and (
-                    (schedule.checkpoint_steps and step % schedule.checkpoint_steps == 0)
-                    or time.perf_counter() - last_checkpoint
-                    >= spec.checkpoint_every_seconds):
-                save_checkpoint()
-    finally:
-        if handle_signals:
-            stop.restore()
+            values = sampler.sample(system)
+            for name in names:
+                series[name].append(values[name])
+            strains.append(system.strain)
+            sampling_time += time.perf_counter() - begin
+        if progress is not None:
+            left = (schedule.total_steps - step) / speed if speed else math.nan
+            progress("warm-up" if step <= schedule.warmup_steps else "production",
+                     step, schedule.total_steps,
+                     step * scene.gammadot * scene.dt,
+                     schedule.total_steps * scene.gammadot * scene.dt,
+                     scene.N * speed if speed else math.nan, left)
+        if step < schedule.total_steps and (
+                (schedule.checkpoint_steps and step % schedule.checkpoint_steps == 0)
+                or time.perf_counter() - last_checkpoint
+                >= spec.checkpoint_every_seconds):
+            save_checkpoint()
 
+    if status == "stopped":
+        save_checkpoint()
     counters["stepping_time"] += stepping_time
     counters["sampling_time"] += sampling_time
     stacked = _stack(series, strains, names)
     strain_array = stacked.pop("strain")
     if status == "stopped":
-        save_checkpoint()
         log(f"stopped ({reason}) at strain {system.strain:.6g}, step {step} of "
             f"{schedule.total_steps}; checkpoint {checkpoint}: run again to resume")
         return Outcome("stopped", out, checkpoint, system, stacked, strain_array, {}, {},

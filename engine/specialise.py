@@ -1,38 +1,37 @@
 """Calling kernels that are specialised on literal flags, from Python.
 
-The kernels mark their scene flags (``spheroid``, ``capped``, ``heun``) with
-``numba.literally``, so numba compiles one variant per combination with the
-other branches removed. A plain call from Python, though, passes an ordinary
-``bool``; numba then retypes the whole kernel before it finds the literal
-variant, which costs milliseconds per call. ``call`` does that once per
-combination of argument types and flags and afterwards calls the compiled
-variant's entry point directly.
+The kernels mark their scene flags (``spheroid``, ``capped``, ``heun``, the
+measured groups) with ``numba.literally``, so numba compiles one variant per
+combination with the other branches removed. A plain call from Python passes
+an ordinary ``bool``, and numba would retype the whole kernel on every call
+before it found the literal variant (milliseconds a call). ``call`` instead
+asks numba once for the variant with the flags as literal types (compiled, or
+loaded from the on-disk cache) and afterwards calls its entry point directly.
 """
 import numba
+import numpy as np
+from numba.core import types
 
 _entry_points = {}
 
 
-def _signature_key(args):
-    return tuple(arg if isinstance(arg, bool) else numba.typeof(arg) for arg in args)
+def _key(args):
+    # Cheap stand-in for the numba signature: flags by value, arrays by
+    # dtype, rank and layout, everything else by Python type.
+    return tuple(
+        arg if isinstance(arg, bool)
+        else (arg.dtype.char, arg.ndim, arg.flags.c_contiguous)
+        if isinstance(arg, np.ndarray) else type(arg)
+        for arg in args)
 
 
 def call(kernel, *args):
     """``kernel(*args)`` through the variant compiled for these flags."""
-    key = (kernel, _signature_key(args))
+    key = (kernel, _key(args))
     entry_point = _entry_points.get(key)
-    if entry_point is not None:
-        return entry_point(*args)
-    result = kernel(*args)
-    for signature, compiled in kernel.overloads.items():
-        if len(signature) == len(args) and all(
-                _matches(declared, arg) for declared, arg in zip(signature, args)):
-            _entry_points[key] = compiled.entry_point
-            break
-    return result
-
-
-def _matches(declared, arg):
-    if isinstance(arg, bool):
-        return isinstance(declared, numba.types.Literal) and declared.literal_value is arg
-    return declared == numba.typeof(arg)
+    if entry_point is None:
+        signature = tuple(types.literal(arg) if isinstance(arg, bool) else numba.typeof(arg)
+                          for arg in args)
+        entry_point = kernel.compile(signature)
+        _entry_points[key] = entry_point
+    return entry_point(*args)

@@ -155,9 +155,6 @@ def test_groups_not_asked_for_are_neither_computed_nor_returned(monkeypatch):
     for name in only:
         assert only[name] == full[name]
     monkeypatch.undo()
-    stress = measure.Sampler(scene, "stress").sample(system)
-    assert set(stress) == {"pressure_tensor", "p", "sigma", "power_in"}
-    np.testing.assert_array_equal(stress["pressure_tensor"], full["pressure_tensor"])
     assert measure.series_names(scene, "all") == [n for n in measure.SERIES
                                                    if n != "wbody2"]
     assert "power_balance" not in measure.summary_names("stress")

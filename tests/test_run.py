@@ -260,3 +260,38 @@ def test_init_from_an_earlier_run(sphere_run, tmp_path):
     bad.write_bytes(b"not a netcdf file")
     with pytest.raises(output.OutputError, match="cannot read"):
         run.execute(slower, spec, tmp_path / "y.nc", init_from=bad)
+
+
+def test_checkpoint_intervals_in_strain_and_wall_time(tmp_path, monkeypatch):
+    saved_steps = []
+    real_save = ckpt.save
+
+    def counting_save(path, state, series, meta):
+        saved_steps.append(meta["run_step"])
+        real_save(path, state, series, meta)
+
+    monkeypatch.setattr(ckpt, "save", counting_save)
+    start = _start(SPHERE)
+    spec = run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.02,
+                       checkpoint_every_seconds=float("inf"),
+                       checkpoint_every_strain=0.05)
+    run.execute(SPHERE, spec, tmp_path / "a.nc", initial_state=start)
+    assert saved_steps == [50, 100, 150, 200, 250]
+    saved_steps.clear()
+    spec = run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.02,
+                       checkpoint_every_seconds=1e-9)
+    outcome = run.execute(SPHERE, spec, tmp_path / "b.nc", initial_state=start)
+    assert len(saved_steps) >= 10  # after every chunk
+    assert not outcome.checkpoint.exists()
+
+
+def test_two_processes_never_run_the_same_output(tmp_path):
+    out = tmp_path / "run.nc"
+    held = run._lock(out)  # as another process would hold it
+    try:
+        with pytest.raises(run.RunError, match="another process is running"):
+            run.execute(SPHERE, SHORT, out, initial_state=_start(SPHERE))
+    finally:
+        held.close()
+    assert run.execute(SPHERE, SHORT, out, initial_state=_start(SPHERE)).status == \
+        "complete"

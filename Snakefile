@@ -1,0 +1,29 @@
+# Shear-driven jamming of spheroids: every figure from simulations, end to end.
+#
+#   snakemake --cores 2                          # all figures, default (quick) scale
+#   snakemake --cores 2 fig4                     # one figure and only its runs
+#   snakemake --cores 2 --config scale=smoke     # tiny runs, whole DAG
+#
+# Rules live in workflow/rules/; the code they call is the installed package
+# (engine/, analysis/, figures/).
+
+import os
+
+
+configfile: os.path.join(workflow.basedir, "config.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/analyse.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        expand("results/{scale}/figures/{figure}.{ext}", scale=SCALE, figure=FIGURES,
+               ext=["pdf", "png"]),
+        f"results/{SCALE}/runs.nc",
+        f"results/{SCALE}/extrapolations.nc",
+        f"results/{SCALE}/phi_J.nc",

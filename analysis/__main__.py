@@ -1,0 +1,120 @@
+"""Command line of the analysis steps the pipeline wires together.
+
+    python -m analysis aggregate OUT.nc RUN.nc ...
+    python -m analysis extrapolate RUNS.nc OUT.nc
+    python -m analysis phi-j --alpha A [--configured-json J] --out OUT.nc RUN.nc ...
+    python -m analysis merge-phi-j OUT.nc PHI_J.nc ...
+
+Each prints a one-line error and exits 2 on bad input.
+"""
+import argparse
+import sys
+
+from . import aggregate as aggregation
+
+#: Quantities the figures extrapolate to gammadot -> 0 (FIGURES.md 3c, 6, 11).
+EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p")
+
+
+def _aggregate(args):
+    ds = aggregation.aggregate(args.runs)
+    aggregation.write(ds, args.out)
+    print(f"aggregated {ds.sizes['run']} runs into {args.out}")
+
+
+def _extrapolate(args):
+    import xarray as xr
+
+    from .fits import fit_dataset
+
+    with xr.open_dataset(args.runs, engine="netcdf4") as ds:
+        grid = aggregation.to_grid(ds.load())
+    names = [name for name in EXTRAPOLATED if name in grid and f"{name}_err" in grid]
+    fits = fit_dataset(grid, dim="gammadot", variables=names)
+    fits.attrs["title"] = "shearjam: fits Q = Q0 + a gammadot^b at fixed alpha, phi, mu, N"
+    aggregation.write(fits, args.out)
+    print(f"extrapolated {', '.join(names)} into {args.out}")
+
+
+def _phi_j(args):
+    import json
+    import math
+
+    import numpy as np
+    import xarray as xr
+
+    from .jamming import jamming_dataset
+
+    configured = {float(k): v for k, v in json.loads(args.configured_json).items()}
+    alpha = float(args.alpha)
+    if any(abs(alpha - k) < 1e-9 for k in configured):
+        value = next(v for k, v in configured.items() if abs(alpha - k) < 1e-9)
+        result = xr.Dataset(
+            {"phi_J": ("alpha", [value]), "phi_J_err": ("alpha", [0.0]),
+             "q": ("alpha", [np.nan]), "q_err": ("alpha", [np.nan]),
+             "method": ("alpha", np.array(["configured"], dtype=object)),
+             "configured": ("alpha", [1])}, coords={"alpha": [alpha]})
+    else:
+        if not args.runs:
+            raise ValueError(f"phi-j: no runs given to determine phi_J at alpha = {alpha:g}")
+        grid = aggregation.to_grid(aggregation.aggregate(args.runs))
+        grid = grid.sel(mu=math.inf)
+        grid = grid.isel(N=int(np.argmax(np.isfinite(grid["p"]).sum(
+            [d for d in grid["p"].dims if d != "N"]).values)))
+        result = jamming_dataset(grid[["p", "p_err"]], reference_alpha=1.0,
+                                 configured=configured).sel(alpha=[alpha])
+    result["phi_J_used"] = ("alpha", np.round(result["phi_J"].values, 3))
+    result["phi_J_used"].attrs = {"units": "1", "long_name":
+                                  "phi_J rounded to the run grid (0.001), used for runs"}
+    result.attrs["title"] = f"shearjam: jamming density at alpha = {alpha:g}"
+    aggregation.write(result, args.out)
+    print(f"phi_J(alpha={alpha:g}) = {float(result['phi_J'].values[0]):.4f} "
+          f"({result['method'].values[0]}) into {args.out}")
+
+
+def _merge_phi_j(args):
+    import xarray as xr
+
+    parts = []
+    for path in args.parts:
+        with xr.open_dataset(path, engine="netcdf4") as part:
+            parts.append(part.load())
+    merged = xr.concat(parts, dim="alpha").sortby("alpha")
+    merged.attrs["title"] = "shearjam: jamming densities phi_J(alpha)"
+    aggregation.write(merged, args.out)
+    print(f"merged {len(parts)} phi_J values into {args.out}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m analysis")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("aggregate", help="stack run files into one dataset")
+    p.add_argument("out")
+    p.add_argument("runs", nargs="+")
+    p.set_defaults(handler=_aggregate)
+    p = sub.add_parser("extrapolate", help="fit Q0 + a gammadot^b for every quantity")
+    p.add_argument("runs")
+    p.add_argument("out")
+    p.set_defaults(handler=_extrapolate)
+    p = sub.add_parser("phi-j", help="phi_J at one alpha: configured or from runs")
+    p.add_argument("--alpha", required=True)
+    p.add_argument("--configured-json", default="{}",
+                   help='configured values, e.g. \'{"1.0": 0.648}\'')
+    p.add_argument("--out", required=True)
+    p.add_argument("runs", nargs="*")
+    p.set_defaults(handler=_phi_j)
+    p = sub.add_parser("merge-phi-j", help="concatenate phi_J files along alpha")
+    p.add_argument("out")
+    p.add_argument("parts", nargs="+")
+    p.set_defaults(handler=_merge_phi_j)
+    args = parser.parse_args(argv)
+    try:
+        args.handler(args)
+    except (ValueError, OSError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

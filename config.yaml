@@ -1,0 +1,73 @@
+# Configuration of the pipeline. Choose a scale with `--config scale=NAME`.
+# Validated against workflow/schemas/config.schema.yaml at start.
+#
+# Every run is one scene (alpha, phi, gammadot, mu, N) with the scale's
+# integrator settings; FIGURES.md says which runs each figure needs, and
+# workflow/rules/common.smk turns that into paths.
+
+scale: quick
+
+scales:
+  # The whole DAG with tiny runs, for the test suite (a few minutes on 2 cores).
+  smoke:
+    N: 128
+    N_large: 256
+    dt: 0.1
+    integrator: heun
+    contact_tolerance: 1.0e-10
+    seed: 1
+    warmup_strain: 0.02
+    production_strain: 0.04
+    sample_interval: 0.004
+    gammadots: [1.0e-2, 2.0e-2, 5.0e-2, 1.0e-1]
+    alphas: [1.0, 1.02, 1.5]
+    alphas_wz: [1.02, 1.5]
+    phis: [0.62, 0.648, 0.652]
+    phi_scan: [0.62, 0.64, 0.66, 0.68]
+    # Smoke runs are far too short for a steady state, so phi_J(1.5) cannot be
+    # determined from them: it is configured (the quick scale determines it).
+    phi_J: {"1.0": 0.648, "1.02": 0.652, "1.5": 0.66}
+    mu_capped: 0.1
+    chain_init: true
+
+  # The default: every figure from real data at reduced N and shear rates.
+  quick:
+    N: 256
+    N_large: 1024
+    dt: 0.1
+    integrator: heun
+    contact_tolerance: 1.0e-10
+    seed: 1
+    warmup_strain: 0.5
+    production_strain: 1.0
+    sample_interval: 0.01
+    gammadots: [1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2]
+    alphas: [1.0, 1.02, 1.5, 2.0]
+    alphas_wz: [1.02, 1.5, 2.0]
+    phis: [0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66]
+    phi_scan: [0.62, 0.64, 0.66, 0.68, 0.70]
+    phi_J: {"1.0": 0.648, "1.02": 0.652}
+    mu_capped: 0.1
+    chain_init: true
+
+  # The full study of FIGURES.md, for a cluster.
+  paper:
+    N: 1024
+    N_large: 65536
+    dt: 0.1
+    integrator: heun
+    contact_tolerance: 1.0e-10
+    seed: 1
+    warmup_strain: 0.5
+    production_strain: 1.0
+    sample_interval: 0.01
+    gammadots: [1.0e-8, 2.0e-8, 5.0e-8, 1.0e-7, 2.0e-7, 5.0e-7, 1.0e-6, 2.0e-6, 5.0e-6,
+                1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4]
+    alphas: [1.0, 1.02, 1.05, 1.1, 1.2, 1.3, 1.4, 1.5, 1.75, 2.0, 2.25, 2.5]
+    alphas_wz: [1.02, 1.1, 1.5, 2.0, 2.5]
+    phis: [0.50, 0.54, 0.58, 0.60, 0.62, 0.63, 0.64, 0.645, 0.648, 0.652, 0.655, 0.66,
+           0.67, 0.68]
+    phi_scan: [0.64, 0.65, 0.66, 0.67, 0.68, 0.69, 0.70, 0.71, 0.72]
+    phi_J: {"1.0": 0.648, "1.02": 0.652}
+    mu_capped: 0.1
+    chain_init: true

@@ -1,0 +1,113 @@
+"""The Snakemake pipeline: lint, dry runs of every scale, config validation,
+and the smoke scale end to end (every dataset and every figure file)."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+REPO = Path(__file__).resolve().parent.parent
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile")]
+FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11"]
+
+
+def snakemake(*args, cwd, timeout=600):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.run(SNAKEMAKE + list(args), cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def test_lint_is_clean(tmp_path):
+    out = snakemake("--lint", cwd=tmp_path)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "Congratulations" in out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("scale", ["smoke", "quick", "paper"])
+def test_dry_run_builds_the_dag(tmp_path, scale):
+    start = time.perf_counter()
+    out = snakemake("-n", "--cores", "2", "--config", f"scale={scale}", cwd=tmp_path)
+    elapsed = time.perf_counter() - start
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "run" in out.stdout and "figure" in out.stdout
+    assert elapsed < 60, f"{scale} DAG took {elapsed:.0f} s"
+
+
+def test_paper_dry_run_with_slurm_profile(tmp_path):
+    out = snakemake("-n", "--profile", str(REPO / "workflow" / "profiles" / "slurm"),
+                    "--config", "scale=paper", cwd=tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "Job stats" in out.stdout
+
+
+def test_one_figure_needs_only_its_runs(tmp_path):
+    """fig4 pulls in the runs it draws (and the rate chain below them), not
+    the grid of the other figures."""
+    all_jobs = snakemake("-n", "--cores", "2", "--config", "scale=quick", cwd=tmp_path)
+    fig4 = snakemake("fig4", "-n", "--cores", "2", "--config", "scale=quick", cwd=tmp_path)
+    assert fig4.returncode == 0, fig4.stderr[-2000:]
+
+    def runs(out):
+        for line in out.stdout.splitlines():
+            parts = line.split()
+            if parts[:1] == ["run"] and len(parts) == 2 and parts[1].isdigit():
+                return int(parts[1])
+        raise AssertionError(out.stdout[-2000:])
+
+    assert 0 < runs(fig4) < runs(all_jobs)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("scale=huge", "huge"),
+    ("wall_limit=maybe", "wall_limit"),
+])
+def test_bad_config_is_refused_with_a_clear_message(tmp_path, override, message):
+    out = snakemake("-n", "--cores", "1", "--config", override, cwd=tmp_path)
+    assert out.returncode != 0
+    assert message in out.stdout + out.stderr
+
+
+def test_bad_scale_value_is_refused(tmp_path):
+    text = (REPO / "config.yaml").read_text().replace("    N: 128\n", "    N: 127\n", 1)
+    config = tmp_path / "bad.yaml"
+    config.write_text(text)
+    out = snakemake("-n", "--cores", "1", "--configfile", str(config), "--config",
+                    "scale=smoke", cwd=tmp_path)
+    assert out.returncode != 0
+    assert "127" in out.stdout + out.stderr
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    work = tmp_path_factory.mktemp("smoke")
+    out = snakemake("--cores", "2", "--config", "scale=smoke", cwd=work, timeout=1200)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-4000:]
+    return work / "results" / "smoke"
+
+
+def test_smoke_scale_builds_every_figure(smoke):
+    for figure in FIGURES:
+        for ext in ("pdf", "png"):
+            path = smoke / "figures" / f"{figure}.{ext}"
+            assert path.is_file() and path.stat().st_size > 1000, path
+
+
+def test_smoke_datasets_have_the_expected_variables(smoke):
+    with xr.open_dataset(smoke / "runs.nc", engine="netcdf4") as runs:
+        for name in ("p", "sigma", "eta", "v", "w", "v_over_w", "W", "wz_over_gammadot",
+                     "frac_T", "frac_X", "frac_R", "gRT", "vC_over_gammadot", "z",
+                     "power_in", "power_dissipated"):
+            assert name in runs and f"{name}_err" in runs, name
+        for coordinate in ("alpha", "phi", "gammadot", "mu", "N"):
+            assert coordinate in runs.coords
+        assert "code_version" in runs
+    with xr.open_dataset(smoke / "extrapolations.nc", engine="netcdf4") as ex:
+        for name in ("W", "v_over_w", "frac_T", "wz_over_gammadot"):
+            assert f"{name}_0" in ex and f"{name}_0_err" in ex
+    with xr.open_dataset(smoke / "phi_J.nc", engine="netcdf4") as phi_J:
+        assert {"phi_J", "phi_J_err", "phi_J_used", "method"} <= set(phi_J.data_vars)
+        assert 1.0 in phi_J["alpha"].values and 1.02 in phi_J["alpha"].values

@@ -1,0 +1,34 @@
+# One rule draws every figure from its datasets alone; fig2 ... fig11 are the
+# targets. The figure's module is an input, so editing it redraws that figure
+# and nothing else.
+
+
+rule figure:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        runs="results/{scale}/datasets/{figure}-runs.nc",
+        extrapolations="results/{scale}/datasets/{figure}-extrapolations.nc",
+        phi_J=lambda wc: phi_J_inputs(wc.figure),
+        code=os.path.join(workflow.basedir, "figures", "{figure}.py"),
+    output:
+        pdf="results/{scale}/figures/{figure}.pdf",
+        png="results/{scale}/figures/{figure}.png",
+    log:
+        "results/{scale}/logs/{figure}.log",
+    params:
+        python=PYTHON,
+    shell:
+        "{params.python} -m figures {wildcards.figure} --runs {input.runs}"
+        " --extrapolations {input.extrapolations} --phi-j {input.phi_J}"
+        " --pdf {output.pdf} --png {output.png} > {log} 2>&1"
+
+
+for _figure in FIGURES:
+
+    rule:
+        name:
+            _figure
+        input:
+            f"results/{SCALE}/figures/{_figure}.pdf",
+            f"results/{SCALE}/figures/{_figure}.png",

@@ -1,0 +1,76 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Configuration of the shear-jamming pipeline (config.yaml).
+type: object
+additionalProperties: false
+required: [scale, scales]
+properties:
+  scale:
+    type: string
+    description: which entry of `scales` to build (smoke, quick, paper, or your own)
+  wall_limit:
+    type: boolean
+    default: false
+    description: pass each run's time limit minus 5 minutes as --max-wall-time (clusters)
+  scales:
+    type: object
+    minProperties: 1
+    additionalProperties:
+      $ref: "#/$defs/scale"
+$defs:
+  rate:
+    type: number
+    exclusiveMinimum: 0
+  scale:
+    type: object
+    additionalProperties: false
+    required: [N, N_large, dt, integrator, contact_tolerance, seed, warmup_strain,
+               production_strain, sample_interval, gammadots, alphas, alphas_wz, phis,
+               phi_scan, phi_J, mu_capped, chain_init]
+    properties:
+      N: {type: integer, minimum: 8, multipleOf: 2, description: particles per run}
+      N_large: {type: integer, minimum: 8, multipleOf: 2,
+                description: particles of the runs for the wz panel (fig 11c)}
+      dt: {type: number, exclusiveMinimum: 0, description: time step in t0}
+      integrator: {enum: [heun, verlet]}
+      contact_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+      seed: {type: integer, minimum: 0}
+      warmup_strain: {type: number, minimum: 0}
+      production_strain: {type: number, exclusiveMinimum: 0}
+      sample_interval: {type: number, exclusiveMinimum: 0}
+      gammadots:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/rate"}
+        description: shear rates of the study, any order
+      alphas:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, minimum: 1}
+        description: aspect ratios; must contain 1.0 and 1.02
+      alphas_wz:
+        type: array
+        uniqueItems: true
+        items: {type: number, minimum: 1}
+        description: aspect ratios of the large-N runs for fig 11c
+      phis:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        description: densities of the panels drawn against phi (alpha 1.00 and 1.02)
+      phi_scan:
+        type: array
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        description: densities scanned to find phi_J(alpha) where it is not configured
+      phi_J:
+        type: object
+        description: configured jamming densities, keyed by alpha as a string ("1.02")
+        additionalProperties: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        propertyNames: {pattern: "^[0-9]+(\\.[0-9]+)?$"}
+      mu_capped: {type: number, exclusiveMinimum: 0,
+                  description: the finite cap of fig 7}
+      chain_init: {type: boolean,
+                   description: start each run from the steady state at the next higher rate}
