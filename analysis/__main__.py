@@ -50,10 +50,10 @@ def _phi_j(args):
     if any(abs(alpha - k) < 1e-9 for k in configured):
         value = next(v for k, v in configured.items() if abs(alpha - k) < 1e-9)
         result = xr.Dataset(
-            {"phi_J": ("alpha", [value]), "phi_J_err": ("alpha", [0.0]),
+            {"phi_J": ("alpha", [value]), "phi_J_err": ("alpha", [np.nan]),
              "q": ("alpha", [np.nan]), "q_err": ("alpha", [np.nan]),
              "method": ("alpha", np.array(["configured"], dtype=object)),
-             "configured": ("alpha", [1])}, coords={"alpha": [alpha]})
+             "configured": ("alpha", [True])}, coords={"alpha": [alpha]})
     else:
         if not args.runs:
             raise ValueError(f"phi-j: no runs given to determine phi_J at alpha = {alpha:g}")

@@ -76,6 +76,22 @@ def cap_tangential(fx, fy, fz, nx, ny, nz, limit):
 
 
 @nb.njit(cache=True, inline="always")
+def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
+    """``F_dis = -k_d vC``, its part perpendicular to the normal (along
+    ``grad delta``) capped at ``mu |F_el|`` when ``capped``; ``elastic`` is
+    ``-k_e (1 - delta)`` so that ``F_el = elastic * grad``."""
+    dx = -k_d * vcx
+    dy = -k_d * vcy
+    dz = -k_d * vcz
+    if capped:
+        grad_norm = np.sqrt(gx * gx + gy * gy + gz * gz)
+        if grad_norm > 0.0:
+            dx, dy, dz = cap_tangential(dx, dy, dz, gx / grad_norm, gy / grad_norm,
+                                        gz / grad_norm, mu * abs(elastic) * grad_norm)
+    return dx, dy, dz
+
+
+@nb.njit(cache=True, inline="always")
 def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
                      shear_velocity):
     """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (MODEL.md 5):
@@ -125,14 +141,8 @@ def pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
         fz = elastic * gz
         tx, ty, tz, qx, qy, qz = contact_velocity(i, j, image_y, ax, ay, az, rx, ry, rz,
                                                   vel, omega, shear_velocity)
-        dx = -k_d * (tx + qx)
-        dy = -k_d * (ty + qy)
-        dz = -k_d * (tz + qz)
-        if capped:
-            grad_norm = np.sqrt(gx * gx + gy * gy + gz * gz)
-            if grad_norm > 0.0:
-                dx, dy, dz = cap_tangential(dx, dy, dz, gx / grad_norm, gy / grad_norm,
-                                            gz / grad_norm, mu * abs(elastic) * grad_norm)
+        dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz, elastic,
+                                       k_d, mu, capped)
         fx += dx
         fy += dy
         fz += dz

@@ -9,9 +9,9 @@ engine's own pair functions (``engine.forces.pair_contact``,
 ``lam`` of the pairs, so that measuring never changes the trajectory.
 
 Groups (a run measures any subset; what is not asked for is not computed: the
-kernels are built per combination of flags, which numba sees as compile-time
-constants (closure variables), so each compiled and cached version contains
-only the parts asked for, and a kernel no group needs is not called):
+kernels take the groups as numba literal flags, so each compiled and cached
+variant contains only the parts asked for, and a kernel no group needs is not
+called):
 
 ``stress``
     Pressure tensor (``v' = v - gammadot y x_hat`` the non-affine velocity,
@@ -51,7 +51,10 @@ import math
 import numba as nb
 import numpy as np
 
-from .forces import cap_tangential, contact_velocity, pair_contact
+from numba import literally
+
+from . import specialise
+from .forces import contact_velocity, dissipative_force, pair_contact
 from .rotation import rotate_to_body
 
 #: Measurement groups in canonical order.
@@ -77,130 +80,108 @@ Q_KINETIC_ENERGY = 15
 PARTICLE_COLUMNS = 16
 
 
-_KERNELS = {}
+@nb.njit(cache=True, parallel=True)
+def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
+              semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
+              tolerance, rows, spheroid, capped, stress, contacts, energy):
+    """Per first particle ``i``, the sums over its listed pairs (columns
+    ``P_*``); ``pair_lam`` is updated (pass a copy).
+
+    The flags are numba literals (call through ``engine.specialise.call``):
+    one compiled variant per combination, unused branches removed."""
+    spheroid, capped = literally(spheroid), literally(capped)
+    stress, contacts, energy = literally(stress), literally(contacts), literally(energy)
+    shear_velocity = gammadot * box_length
+    for i in nb.prange(row_start.shape[0] - 1):
+        for c in range(PAIR_COLUMNS):
+            rows[i, c] = 0.0
+        for k in range(row_start[i], row_start[i + 1]):
+            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = pair_contact(
+                k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                box_length, offset, tolerance, spheroid)
+            if delta >= 1.0:
+                continue
+            j = partner[k]
+            if energy:
+                rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
+            if stress or contacts:
+                tx, ty, tz, qx, qy, qz = contact_velocity(
+                    i, j, image_y, ax, ay, az, rx, ry, rz, vel, omega,
+                    shear_velocity)
+                elastic = -k_e * (1.0 - delta)
+                dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz,
+                                               elastic, k_d, mu, capped)
+                if stress:
+                    fx = elastic * gx + dx
+                    fy = elastic * gy + dy
+                    fz = elastic * gz + dz
+                    # (r_i - r_j) = -r
+                    rows[i, P_VIRIAL + 0] -= rx * fx
+                    rows[i, P_VIRIAL + 1] -= rx * fy
+                    rows[i, P_VIRIAL + 2] -= rx * fz
+                    rows[i, P_VIRIAL + 3] -= ry * fx
+                    rows[i, P_VIRIAL + 4] -= ry * fy
+                    rows[i, P_VIRIAL + 5] -= ry * fz
+                    rows[i, P_VIRIAL + 6] -= rz * fx
+                    rows[i, P_VIRIAL + 7] -= rz * fy
+                    rows[i, P_VIRIAL + 8] -= rz * fz
+                if contacts:
+                    rows[i, P_CONTACTS] += 1.0
+                    rows[i, P_VT2] += tx * tx + ty * ty + tz * tz
+                    rows[i, P_VTR] += tx * qx + ty * qy + tz * qz
+                    rows[i, P_VR2] += qx * qx + qy * qy + qz * qz
+                    rows[i, P_DISSIPATION] -= (dx * (tx + qx) + dy * (ty + qy)
+                                               + dz * (tz + qz))
 
 
-def _pair_kernel(spheroid, capped, stress, contacts, energy):
-    """The pair-sum kernel compiled for one combination of flags.
 
-    The flags are closure constants, so numba compiles (and caches) one
-    version per combination with the unused branches removed."""
-    key = ("pair", spheroid, capped, stress, contacts, energy)
-    if key in _KERNELS:
-        return _KERNELS[key]
-
-    @nb.njit(cache=True, parallel=True)
-    def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
-                  semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                  tolerance, rows):
-        """Per first particle ``i``, the sums over its listed pairs (columns
-        ``P_*``); ``pair_lam`` is updated (pass a copy)."""
-        shear_velocity = gammadot * box_length
-        for i in nb.prange(row_start.shape[0] - 1):
-            for c in range(PAIR_COLUMNS):
-                rows[i, c] = 0.0
-            for k in range(row_start[i], row_start[i + 1]):
-                (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = pair_contact(
-                    k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-                    box_length, offset, tolerance, spheroid)
-                if delta >= 1.0:
-                    continue
-                j = partner[k]
+@nb.njit(cache=True, parallel=True)
+def particle_rows(pos, vel, omega, quat, mass, inertia_axial, inertia_transverse,
+                  gammadot, rows, spheroid, stress, velocity, energy):
+    """Per particle, the terms of the particle sums (columns ``Q_*``); flags
+    as in ``pair_rows``."""
+    spheroid, stress = literally(spheroid), literally(stress)
+    velocity, energy = literally(velocity), literally(energy)
+    for i in nb.prange(pos.shape[0]):
+        for c in range(PARTICLE_COLUMNS):
+            rows[i, c] = 0.0
+        vx = vel[i, 0] - gammadot * pos[i, 1]
+        vy = vel[i, 1]
+        vz = vel[i, 2]
+        m = mass[i]
+        if stress:
+            rows[i, Q_KINETIC + 0] = m * vx * vx
+            rows[i, Q_KINETIC + 1] = m * vx * vy
+            rows[i, Q_KINETIC + 2] = m * vx * vz
+            rows[i, Q_KINETIC + 3] = m * vy * vx
+            rows[i, Q_KINETIC + 4] = m * vy * vy
+            rows[i, Q_KINETIC + 5] = m * vy * vz
+            rows[i, Q_KINETIC + 6] = m * vz * vx
+            rows[i, Q_KINETIC + 7] = m * vz * vy
+            rows[i, Q_KINETIC + 8] = m * vz * vz
+        wx = omega[i, 0]
+        wy = omega[i, 1]
+        wz = omega[i, 2]
+        v2 = vx * vx + vy * vy + vz * vz
+        w2 = wx * wx + wy * wy + wz * wz
+        if velocity:
+            rows[i, Q_V2] = v2
+            rows[i, Q_W2] = w2
+            rows[i, Q_WZ] = wz
+        if spheroid:
+            if velocity or energy:
+                b1, b2, b3 = rotate_to_body(quat[i], wx, wy, wz)
+                if velocity:
+                    rows[i, Q_WBODY + 0] = b1 * b1
+                    rows[i, Q_WBODY + 1] = b2 * b2
+                    rows[i, Q_WBODY + 2] = b3 * b3
                 if energy:
-                    rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
-                if stress or contacts:
-                    tx, ty, tz, qx, qy, qz = contact_velocity(
-                        i, j, image_y, ax, ay, az, rx, ry, rz, vel, omega,
-                        shear_velocity)
-                    dx = -k_d * (tx + qx)
-                    dy = -k_d * (ty + qy)
-                    dz = -k_d * (tz + qz)
-                    elastic = -k_e * (1.0 - delta)
-                    if capped:
-                        grad_norm = np.sqrt(gx * gx + gy * gy + gz * gz)
-                        if grad_norm > 0.0:
-                            dx, dy, dz = cap_tangential(
-                                dx, dy, dz, gx / grad_norm, gy / grad_norm,
-                                gz / grad_norm, mu * abs(elastic) * grad_norm)
-                    if stress:
-                        fx = elastic * gx + dx
-                        fy = elastic * gy + dy
-                        fz = elastic * gz + dz
-                        # (r_i - r_j) = -r
-                        rows[i, P_VIRIAL + 0] -= rx * fx
-                        rows[i, P_VIRIAL + 1] -= rx * fy
-                        rows[i, P_VIRIAL + 2] -= rx * fz
-                        rows[i, P_VIRIAL + 3] -= ry * fx
-                        rows[i, P_VIRIAL + 4] -= ry * fy
-                        rows[i, P_VIRIAL + 5] -= ry * fz
-                        rows[i, P_VIRIAL + 6] -= rz * fx
-                        rows[i, P_VIRIAL + 7] -= rz * fy
-                        rows[i, P_VIRIAL + 8] -= rz * fz
-                    if contacts:
-                        rows[i, P_CONTACTS] += 1.0
-                        rows[i, P_VT2] += tx * tx + ty * ty + tz * tz
-                        rows[i, P_VTR] += tx * qx + ty * qy + tz * qz
-                        rows[i, P_VR2] += qx * qx + qy * qy + qz * qz
-                        rows[i, P_DISSIPATION] -= (dx * (tx + qx) + dy * (ty + qy)
-                                                   + dz * (tz + qz))
+                    rows[i, Q_KINETIC_ENERGY] = 0.5 * (
+                        m * v2 + inertia_axial[i] * b1 * b1
+                        + inertia_transverse[i] * (b2 * b2 + b3 * b3))
+        elif energy:
+            rows[i, Q_KINETIC_ENERGY] = 0.5 * (m * v2 + inertia_axial[i] * w2)
 
-    _KERNELS[key] = pair_rows
-    return pair_rows
-
-
-def _particle_kernel(spheroid, stress, velocity, energy):
-    """The particle-sum kernel for one combination of flags (see
-    ``_pair_kernel``)."""
-    key = ("particle", spheroid, stress, velocity, energy)
-    if key in _KERNELS:
-        return _KERNELS[key]
-
-    @nb.njit(cache=True, parallel=True)
-    def particle_rows(pos, vel, omega, quat, mass, inertia_axial, inertia_transverse,
-                      gammadot, rows):
-        """Per particle, the terms of the particle sums (columns ``Q_*``)."""
-        for i in nb.prange(pos.shape[0]):
-            for c in range(PARTICLE_COLUMNS):
-                rows[i, c] = 0.0
-            vx = vel[i, 0] - gammadot * pos[i, 1]
-            vy = vel[i, 1]
-            vz = vel[i, 2]
-            m = mass[i]
-            if stress:
-                rows[i, Q_KINETIC + 0] = m * vx * vx
-                rows[i, Q_KINETIC + 1] = m * vx * vy
-                rows[i, Q_KINETIC + 2] = m * vx * vz
-                rows[i, Q_KINETIC + 3] = m * vy * vx
-                rows[i, Q_KINETIC + 4] = m * vy * vy
-                rows[i, Q_KINETIC + 5] = m * vy * vz
-                rows[i, Q_KINETIC + 6] = m * vz * vx
-                rows[i, Q_KINETIC + 7] = m * vz * vy
-                rows[i, Q_KINETIC + 8] = m * vz * vz
-            wx = omega[i, 0]
-            wy = omega[i, 1]
-            wz = omega[i, 2]
-            v2 = vx * vx + vy * vy + vz * vz
-            w2 = wx * wx + wy * wy + wz * wz
-            if velocity:
-                rows[i, Q_V2] = v2
-                rows[i, Q_W2] = w2
-                rows[i, Q_WZ] = wz
-            if spheroid:
-                if velocity or energy:
-                    b1, b2, b3 = rotate_to_body(quat[i], wx, wy, wz)
-                    if velocity:
-                        rows[i, Q_WBODY + 0] = b1 * b1
-                        rows[i, Q_WBODY + 1] = b2 * b2
-                        rows[i, Q_WBODY + 2] = b3 * b3
-                    if energy:
-                        rows[i, Q_KINETIC_ENERGY] = 0.5 * (
-                            m * v2 + inertia_axial[i] * b1 * b1
-                            + inertia_transverse[i] * (b2 * b2 + b3 * b3))
-            elif energy:
-                rows[i, Q_KINETIC_ENERGY] = 0.5 * (m * v2 + inertia_axial[i] * w2)
-
-    _KERNELS[key] = particle_rows
-    return particle_rows
 
 
 @nb.njit(cache=True)
@@ -248,19 +229,19 @@ class Sampler:
             if spheroid:
                 from .integrate import symmetry_axes
                 symmetry_axes(system.quat, self._axis)
-            kernel = _pair_kernel(spheroid, scene.capped, self.stress, self.contacts,
-                                  self.energy)
-            kernel(system.row_start, system._first, system.partner, system.pos,
-                   system.vel, system.omega, self._axis, p.semi_major, p.semi_minor,
-                   system.pair_lam.copy(), system.box_length, system.offset,
-                   scene.gammadot, scene.k_e, scene.k_d, scene.mu,
-                   scene.contact_tolerance, self._pair_rows)
+            specialise.call(
+                pair_rows, system.row_start, system._first, system.partner, system.pos,
+                system.vel, system.omega, self._axis, p.semi_major, p.semi_minor,
+                system.pair_lam.copy(), system.box_length, system.offset,
+                scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance,
+                self._pair_rows, spheroid, scene.capped, self.stress, self.contacts,
+                self.energy)
             _column_sums(self._pair_rows, self._pair_sums)
         if self.stress or self.velocity or self.energy:
-            kernel = _particle_kernel(spheroid, self.stress, self.velocity, self.energy)
-            kernel(system.pos, system.vel, system.omega, system.quat, p.mass,
-                   p.inertia_axial, p.inertia_transverse, scene.gammadot,
-                   self._particle_rows)
+            specialise.call(
+                particle_rows, system.pos, system.vel, system.omega, system.quat, p.mass,
+                p.inertia_axial, p.inertia_transverse, scene.gammadot,
+                self._particle_rows, spheroid, self.stress, self.velocity, self.energy)
             _column_sums(self._particle_rows, self._particle_sums)
         return self._pair_sums.copy(), self._particle_sums.copy()
 

@@ -28,7 +28,8 @@ checkpoint of itself resumes from it; the continuation is bit for bit the
 same as an uninterrupted run (same thread count or not: the engine's and the
 measurements' sums do not depend on it). A killed run loses at most one
 interval of work. After the output file is written the checkpoint is
-deleted.
+deleted. An exclusive ``flock`` on ``.<out>.lock`` (released by the kernel
+even after SIGKILL) keeps two processes from running the same output.
 
 Early stop: with ``max_wall_time`` the run stops before a chunk that could
 carry it past the limit (using the longest chunk and checkpoint seen so far,
@@ -392,10 +393,6 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         ckpt.check(checkpoint, meta, scene_dict, spec_dict, init_dict)
         try:
             system = System(scene, state)
-            if not scene.is_sphere:
-                # System() renormalises quaternions, which can change the last
-                # bit; the saved ones are already unit: restore them exactly.
-                system.quat[...] = state["quat"]
             step = int(meta["run_step"])
             strains = list(np.asarray(saved["strain"], dtype=np.float64))
             for name in names:

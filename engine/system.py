@@ -61,7 +61,10 @@ class System:
             quat = np.array(state["quat"], dtype=np.float64)
             if quat.shape != (n, 4):
                 raise ValueError(f"state: quat has shape {quat.shape}, expected {(n, 4)}")
-            self.quat = quat / np.linalg.norm(quat, axis=1)[:, None]
+            norm = np.linalg.norm(quat, axis=1)[:, None]
+            # Normalise only what is not already unit to rounding: a saved
+            # state must come back bit for bit.
+            self.quat = np.where(np.abs(norm - 1.0) > 1e-12, quat / norm, quat)
         self.step = int(state.get("step", 0))
         self.offset = float(state.get("offset", 0.0))
         self.strain_start = float(state.get("strain_start", 0.0))

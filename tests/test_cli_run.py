@@ -154,3 +154,29 @@ def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
     assert b.attrs["resumed"] == 1
     for name in a.data_vars:
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_sigterm_stops_cleanly_with_the_resume_code(tmp_path):
+    """A cluster's SIGTERM before its time limit: checkpoint, exit 75."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = tmp_path / "run.nc"
+    checkpoint = Path(str(out) + ".checkpoint.npz")
+    command = [sys.executable, "-m", "engine", "run"] + SCENE_ARGS + [
+        "--warmup-strain", "0.2", "--strain", "50", "--sample-interval", "0.02",
+        "--checkpoint-every-strain", "0.05", "--out", str(out)]
+    process = subprocess.Popen(command, env=env, cwd=ROOT, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 240
+        while not checkpoint.exists() and process.poll() is None:
+            assert time.monotonic() < deadline, "no checkpoint appeared"
+            time.sleep(0.02)
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == EXIT_RESUME, err
+    assert "stopped (signal SIGTERM)" in err and "Traceback" not in err
+    assert not out.exists()
+    assert ckpt.load(checkpoint)[2]["run_step"] >= 50

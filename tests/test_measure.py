@@ -146,10 +146,14 @@ def test_groups_not_asked_for_are_neither_computed_nor_returned(monkeypatch):
     scene, system = _system(1.0)
     full = measure.Sampler(scene).sample(system)
 
-    def forbidden(*args):
-        raise AssertionError("pair kernel called for a velocity-only sample")
+    real_call = measure.specialise.call
 
-    monkeypatch.setattr(measure, "_pair_kernel", forbidden)
+    def guarded(kernel, *args):
+        if kernel is measure.pair_rows:
+            raise AssertionError("pair kernel called for a velocity-only sample")
+        return real_call(kernel, *args)
+
+    monkeypatch.setattr(measure.specialise, "call", guarded)
     only = measure.Sampler(scene, ("velocity",)).sample(system)
     assert set(only) == {"v2", "w2", "wz"}
     for name in only:

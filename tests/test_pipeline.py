@@ -111,3 +111,20 @@ def test_smoke_datasets_have_the_expected_variables(smoke):
     with xr.open_dataset(smoke / "phi_J.nc", engine="netcdf4") as phi_J:
         assert {"phi_J", "phi_J_err", "phi_J_used", "method"} <= set(phi_J.data_vars)
         assert 1.0 in phi_J["alpha"].values and 1.02 in phi_J["alpha"].values
+
+
+def test_smoke_figure_through_generic_cluster_executor(tmp_path):
+    """The cluster path without a cluster: Snakemake's generic cluster
+    executor with a fake submit command that runs each job script at once
+    and prints a job id (fig 8 at the smoke scale)."""
+    submit = tmp_path / "fake_submit.sh"
+    submit.write_text("#!/usr/bin/env bash\nbash \"$1\" >/dev/null 2>&1\n"
+                      "echo fake-$RANDOM\n")
+    submit.chmod(0o755)
+    out = snakemake("fig8", "--executor", "cluster-generic",
+                    "--cluster-generic-submit-cmd", str(submit), "--jobs", "2",
+                    "--latency-wait", "5", "--config", "scale=smoke", cwd=tmp_path,
+                    timeout=900)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-4000:]
+    for ext in ("pdf", "png"):
+        assert (tmp_path / "results" / "smoke" / "figures" / f"fig8.{ext}").is_file()

@@ -94,7 +94,7 @@ def phi_J_of(alpha):
 
         path = checkpoints.phi_J.get(scale=SCALE, alpha=fmt_alpha(alpha)).output[0]
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            value = float(ds["phi_J_used"].values)
+            value = float(ds["phi_J_used"].values.reshape(-1)[0])
     return round(value, 3)
 
 
@@ -152,7 +152,9 @@ def unique(paths):
 
 
 def all_runs():
-    return unique(path for figure in FIGURES for path in runs_for(figure))
+    """Every run of the scale: the figures' and the phi_J scans'."""
+    scans = [path for alpha in S["alphas"] for path in phi_J_runs(alpha)]
+    return unique([path for figure in FIGURES for path in runs_for(figure)] + scans)
 
 
 def phi_J_inputs(figure):
