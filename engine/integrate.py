@@ -79,6 +79,34 @@ def body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial,
             (tz - gyro * wx * wy) / inertia_transverse)
 
 
+@nb.njit(cache=True, inline="always")
+def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
+    """Body-frame angular velocity ``w~`` of particle ``i`` and its rate
+    from Euler's equations under the lab torque."""
+    wx, wy, wz = rotate_to_body(q, omega[i, 0], omega[i, 1], omega[i, 2])
+    tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
+    ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial[i],
+                                           inertia_transverse[i])
+    return wx, wy, wz, ax, ay, az
+
+
+@nb.njit(cache=True, inline="always")
+def predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p):
+    """Euler prediction ``w~ + dt dw~/dt`` of the body-frame angular velocity
+    at the end of the step (kept in ``body_rates`` 10-12) and its lab-frame
+    value at the orientation ``q`` (into ``omega_p``)."""
+    px = wx + dt * ax
+    py = wy + dt * ay
+    pz = wz + dt * az
+    body_rates[i, 10] = px
+    body_rates[i, 11] = py
+    body_rates[i, 12] = pz
+    lx, ly, lz = rotate_to_lab(q, px, py, pz)
+    omega_p[i, 0] = lx
+    omega_p[i, 1] = ly
+    omega_p[i, 2] = lz
+
+
 @nb.njit(cache=True, parallel=True)
 def _heun_predict(dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
                   inertia_transverse, spheroid, pos_p, vel_p, omega_p, quat_p,
@@ -93,11 +121,8 @@ def _heun_predict(dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
             vel_p[i, d] = vel[i, d] + dt * force[i, d] * inv_m
         if spheroid:
             q = quat[i]
-            wx, wy, wz = rotate_to_body(q, omega[i, 0], omega[i, 1], omega[i, 2])
-            tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
-            ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz,
-                                                   inertia_axial[i],
-                                                   inertia_transverse[i])
+            wx, wy, wz, ax, ay, az = body_frame_start(i, q, omega, torque, inertia_axial,
+                                                      inertia_transverse)
             q0, q1, q2, q3 = quaternion_rate(q, wx, wy, wz)
             body_rates[i, 0] = wx
             body_rates[i, 1] = wy
@@ -115,16 +140,7 @@ def _heun_predict(dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
             qp[2] = q[2] + dt * q2
             qp[3] = q[3] + dt * q3
             normalise(qp)
-            pwx = wx + dt * ax
-            pwy = wy + dt * ay
-            pwz = wz + dt * az
-            body_rates[i, 10] = pwx
-            body_rates[i, 11] = pwy
-            body_rates[i, 12] = pwz
-            lx, ly, lz = rotate_to_lab(qp, pwx, pwy, pwz)
-            omega_p[i, 0] = lx
-            omega_p[i, 1] = ly
-            omega_p[i, 2] = lz
+            predict_spin(i, qp, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):
@@ -186,11 +202,8 @@ def _verlet_first_half(dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             pos[i, d] += dt * vel[i, d]
         if spheroid:
             q = quat[i]
-            wx, wy, wz = rotate_to_body(q, omega[i, 0], omega[i, 1], omega[i, 2])
-            tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
-            ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz,
-                                                   inertia_axial[i],
-                                                   inertia_transverse[i])
+            wx, wy, wz, ax, ay, az = body_frame_start(i, q, omega, torque, inertia_axial,
+                                                      inertia_transverse)
             hx = wx + half * ax
             hy = wy + half * ay
             hz = wz + half * az
@@ -198,16 +211,7 @@ def _verlet_first_half(dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             body_rates[i, 1] = hy
             body_rates[i, 2] = hz
             rotate_by_body_angle(q, dt * hx, dt * hy, dt * hz)
-            px = wx + dt * ax
-            py = wy + dt * ay
-            pz = wz + dt * az
-            body_rates[i, 10] = px
-            body_rates[i, 11] = py
-            body_rates[i, 12] = pz
-            lx, ly, lz = rotate_to_lab(q, px, py, pz)
-            omega_p[i, 0] = lx
-            omega_p[i, 1] = ly
-            omega_p[i, 2] = lz
+            predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):

@@ -29,6 +29,15 @@ import numpy as np
 from .box import minimum_image
 
 
+@nb.njit(cache=True, inline="always")
+def _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
+    """Whether the bounding spheres of ``i`` and ``j`` come within ``skin``."""
+    rx, ry, rz, _ = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1],
+                                  pos[j, 2], box_length, offset)
+    reach = bounding_radius[i] + bounding_radius[j] + skin
+    return rx * rx + ry * ry + rz * rz < reach * reach
+
+
 @nb.njit(cache=True)
 def _cell_of(coordinate, cell_width, cells):
     c = int(coordinate / cell_width)
@@ -47,9 +56,9 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
     boundary are searched around ``x_i -/+ offset`` (the images there are
     displaced by the offset)."""
     count = 0
-    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-    cy0 = _cell_of(yi, cell_width, cells)
-    cz0 = _cell_of(zi, cell_width, cells)
+    xi = pos[i, 0]
+    cy0 = _cell_of(pos[i, 1], cell_width, cells)
+    cz0 = _cell_of(pos[i, 2], cell_width, cells)
     for dcy in range(-1, 2):
         cy = cy0 + dcy
         x_search = xi
@@ -70,10 +79,7 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
                     j = cell_members[m]
                     if j <= i:
                         continue
-                    rx, ry, rz, _ = minimum_image(xi, yi, zi, pos[j, 0], pos[j, 1],
-                                                  pos[j, 2], box_length, offset)
-                    reach = bounding_radius[i] + bounding_radius[j] + skin
-                    if rx * rx + ry * ry + rz * rz < reach * reach:
+                    if _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
                         out[count] = j
                         count += 1
     return count
@@ -85,10 +91,7 @@ def _all_partners(i, pos, bounding_radius, skin, box_length, offset, out):
     for boxes too small for a 3x3x3 cell grid)."""
     count = 0
     for j in range(i + 1, pos.shape[0]):
-        rx, ry, rz, _ = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0],
-                                      pos[j, 1], pos[j, 2], box_length, offset)
-        reach = bounding_radius[i] + bounding_radius[j] + skin
-        if rx * rx + ry * ry + rz * rz < reach * reach:
+        if _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
             out[count] = j
             count += 1
     return count

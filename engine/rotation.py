@@ -12,10 +12,9 @@ import numpy as np
 
 
 @nb.njit(cache=True, inline="always")
-def rotate_to_lab(q, vx, vy, vz):
-    """``R(q) v`` for a unit quaternion ``q`` (array of 4)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    # v + 2 w (q_v x v) + 2 q_v x (q_v x v)
+def _rotate(w, x, y, z, vx, vy, vz):
+    """Rotate ``v`` by the unit quaternion ``(w, x, y, z)``:
+    ``v + 2 w (q_v x v) + 2 q_v x (q_v x v)``."""
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)
     tz = 2.0 * (x * vy - y * vx)
@@ -25,15 +24,15 @@ def rotate_to_lab(q, vx, vy, vz):
 
 
 @nb.njit(cache=True, inline="always")
+def rotate_to_lab(q, vx, vy, vz):
+    """``R(q) v`` for a unit quaternion ``q`` (array of 4)."""
+    return _rotate(q[0], q[1], q[2], q[3], vx, vy, vz)
+
+
+@nb.njit(cache=True, inline="always")
 def rotate_to_body(q, vx, vy, vz):
     """``R(q)^T v``: the rotation by the conjugate quaternion."""
-    w, x, y, z = q[0], -q[1], -q[2], -q[3]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + (y * tz - z * ty),
-            vy + w * ty + (z * tx - x * tz),
-            vz + w * tz + (x * ty - y * tx))
+    return _rotate(q[0], -q[1], -q[2], -q[3], vx, vy, vz)
 
 
 @nb.njit(cache=True, inline="always")
