@@ -38,7 +38,22 @@ LABELS = {
     "gRT": r"$g_{RT}$",
     "vC_over_gammadot": r"$v_C/\dot\gamma$",
     "wz_over_gammadot": r"$-\omega_z/\dot\gamma$",
+    "v_over_gammadot": r"$v/\dot\gamma$",
+    "w_over_gammadot": r"$\omega/\dot\gamma$",
+    "phi_J": r"$\phi_J$",
 }
+
+#: Labels of the values extrapolated to gammadot -> 0 (FIGURES.md 3c, 6).
+LABELS_0 = {
+    "W": r"$W_0$",
+    "v_over_w": r"$[v/\omega]_0$",
+    "frac_T": r"$T_0$",
+    "frac_X": r"$X_0$",
+    "frac_R": r"$R_0$",
+    "wz_over_gammadot": r"$-[\omega_z/\dot\gamma]_0$",
+    "p": r"$p_0$",
+}
+NO_DATA = "no data at this scale"
 
 plt.rcParams.update({
     "font.size": 8, "axes.labelsize": 9, "legend.fontsize": 6.5,
@@ -99,9 +114,20 @@ def rate_color(gammadot, rates):
     return plt.get_cmap(RATE_CMAP)(0.05 + 0.85 * t)
 
 
-def alpha_marker(alpha, alphas):
+def _index(alpha, alphas):
     alphas = sorted(float(a) for a in alphas)
-    return MARKERS[alphas.index(float(alpha)) % len(MARKERS)] if alpha in alphas else "o"
+    hits = [k for k, a in enumerate(alphas) if abs(a - float(alpha)) < 1e-9]
+    return hits[0] if hits else 0
+
+
+def alpha_marker(alpha, alphas):
+    """Marker of an aspect ratio (its rank among ``alphas``)."""
+    return MARKERS[_index(alpha, alphas) % len(MARKERS)]
+
+
+def alpha_color(alpha, alphas):
+    """Colour of an aspect ratio where curves are one per alpha (not per rate)."""
+    return f"C{_index(alpha, alphas) % 10}"
 
 
 def rate_label(gammadot):
@@ -119,15 +145,15 @@ def panels(count, columns=None, width=PAGE_WIDTH, aspect=0.8):
     for ax in axes[count:]:
         ax.set_visible(False)
     for k, ax in enumerate(axes[:count]):
-        if count > 1:
-            ax.text(0.03, 0.95, f"({chr(ord('a') + k)})", transform=ax.transAxes,
-                    va="top", ha="left", fontweight="bold")
+        if count > 1:  # the letter sits above the axes, clear of the data
+            ax.set_title(f"({chr(ord('a') + k)})", loc="left", fontweight="bold",
+                         fontsize=9, pad=3)
     return fig, list(axes[:count])
 
 
 def no_data(ax, what):
     """Mark a panel whose data this scale did not produce."""
-    ax.text(0.5, 0.5, f"no data at this scale:\n{what}", transform=ax.transAxes,
+    ax.text(0.5, 0.5, f"{NO_DATA}:\n{what}", transform=ax.transAxes,
             ha="center", va="center", color="0.4", fontsize=7)
 
 
@@ -148,9 +174,12 @@ def errorbar(ax, x, ds, name, scale=None, **style):
 
 
 def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
-                     scale_by_rate=False, **style):
-    """One curve of ``name`` against phi for each shear rate; returns whether
-    anything was drawn."""
+                     scale_by_rate=False, labelled=True, **style):
+    """One curve of ``name`` against phi for each shear rate (coloured on the
+    shared rate map, labelled by rate unless ``labelled`` is false); returns
+    whether anything was drawn."""
+    ax.set_xlabel(LABELS["phi"])
+    ax.set_ylabel(LABELS.get(name, name))
     drawn = False
     for g in rates:
         sel = data.select(alpha=alpha, gammadot=g, mu=mu)
@@ -159,10 +188,9 @@ def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
             continue
         sel = sel.sortby("phi")
         errorbar(ax, sel["phi"].values, sel, name, scale=(1 / g if scale_by_rate else None),
-                 color=rate_color(g, data.rates), label=rate_label(g), **style)
+                 color=rate_color(g, data.rates),
+                 label=rate_label(g) if labelled else None, **style)
         drawn = True
-    ax.set_xlabel(LABELS["phi"])
-    ax.set_ylabel(LABELS.get(name, name))
     return drawn
 
 
@@ -176,42 +204,123 @@ def plot_against_rate(ax, data, name, alpha, phi, scale=None, N=None, **style):
     """``name`` against gammadot at one (alpha, phi); ``scale`` is a function
     of the rates giving the factor (e.g. ``lambda g: 1/g``)."""
     kw = {} if N is None else {"N": N}
-    sel = data.select(alpha=alpha, phi=phi, **kw)
-    if not has(sel, name):
-        return False
-    g = sel["gammadot"].values
-    errorbar(ax, g, sel, name, scale=None if scale is None else scale(g), **style)
     ax.set_xscale("log")
     ax.set_xlabel(LABELS["gammadot"])
     ax.set_ylabel(LABELS.get(name, name))
+    if phi is None:
+        return False
+    sel = data.select(alpha=alpha, phi=phi, **kw)
+    if not has(sel, name):
+        return False
+    sel = sel.isel(run=np.flatnonzero(np.isfinite(sel[name].values)))
+    g = sel["gammadot"].values
+    errorbar(ax, g, sel, name, scale=None if scale is None else scale(g), **style)
     return True
 
 
-def fit_curve(ax, data, name, alpha, phi, N=None, sign=1.0, print_value=False, **style):
-    """The fitted ``Q0 + a gammadot^b`` from the extrapolations, if any."""
+def extrapolation(data, name, alpha, phi, N=None, mu=math.inf):
+    """The fit ``Q0 + a gammadot^b`` of ``name`` at exactly (alpha, phi, mu, N)
+    from the extrapolations: a dict ``Q0, Q0_err, a, b, converged``, or None
+    where the dataset has no finite fit there. ``N`` defaults to the N with
+    the most finite fits."""
     ex = data.extrapolations
     needed = [f"{name}_0", f"{name}_a", f"{name}_b"]
-    if not all(k in ex for k in needed):
+    if not all(k in ex for k in needed) or phi is None:
         return None
-    point = {"alpha": alpha, "phi": phi, "mu": math.inf}
-    if N is not None:
-        point["N"] = N
-    try:
-        sel = ex.sel(point, method="nearest")
-        if "N" in sel.dims:
-            sel = sel.isel(N=0) if N is None else sel
-    except (KeyError, ValueError):
-        return None
+    var = ex[f"{name}_0"]
+    point = {}
+    for dim, value in (("alpha", alpha), ("phi", phi), ("mu", mu)):
+        if dim not in var.dims:
+            continue
+        values = ex[dim].values
+        hit = np.flatnonzero(np.isinf(values) if np.isinf(value)
+                             else np.isclose(values, value, rtol=1e-9, atol=1e-12))
+        if hit.size == 0:
+            return None
+        point[dim] = int(hit[0])
+    sel = ex.isel(point)
+    if "N" in sel[f"{name}_0"].dims:
+        Ns = sel["N"].values
+        if N is None:
+            finite = np.isfinite(sel[f"{name}_0"].values)
+            k = int(np.argmax(finite)) if finite.any() else 0
+        else:
+            hits = np.flatnonzero(Ns == N)
+            if hits.size == 0:
+                return None
+            k = int(hits[0])
+        sel = sel.isel(N=k)
     q0, a, b = (float(sel[k].values) for k in needed)
     if not all(np.isfinite([q0, a, b])):
         return None
+    err = float(sel[f"{name}_0_err"].values) if f"{name}_0_err" in sel else math.nan
+    converged = bool(sel[f"{name}_converged"].values) if f"{name}_converged" in sel \
+        else True
+    return {"Q0": q0, "Q0_err": err, "a": a, "b": b, "converged": converged}
+
+
+def fit_curve(ax, data, name, alpha, phi, N=None, sign=1.0, print_value=False, **style):
+    """The fitted ``Q0 + a gammadot^b`` from the extrapolations, if any (solid
+    where the fit converged, dotted where not); returns the fit dict or None."""
+    fit = extrapolation(data, name, alpha, phi, N=N)
+    if fit is None:
+        return None
     g = np.geomspace(data.rates.min() / 3, data.rates.max(), 100)
-    ax.plot(g, sign * (q0 + a * g ** b), lw=0.8, **style)
+    ax.plot(g, sign * (fit["Q0"] + fit["a"] * g ** fit["b"]), lw=0.8,
+            ls="-" if fit["converged"] else ":", **style)
     if print_value:
-        err = float(sel[f"{name}_0_err"].values)
-        ax.text(0.05, 0.08, rf"$[{LABELS.get(name, name).strip('$')}]_0 = {sign * q0:.3g}"
-                rf"\pm{err:.1g}$", transform=ax.transAxes, fontsize=7)
-    return q0
+        label = LABELS_0.get(name, name).strip("$")
+        text = (rf"${label} = {sign * fit['Q0']:.3g}\pm{fit['Q0_err']:.1g}$"
+                if fit["converged"] else rf"${label}$: fit not converged")
+        ax.text(0.05, 0.08, text, transform=ax.transAxes, fontsize=7)
+    return fit
+
+
+def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
+    """Extrapolated values ``sign * Q0`` against ``xs``: filled with error bars
+    where the fit converged, open without error bars where it did not. The
+    y-range follows the converged values (and ``reference``); unconverged
+    values far outside it are listed on the panel instead. Returns the number
+    of fits that did not converge."""
+    xs = np.asarray(xs, dtype=float)
+    y = np.array([sign * f["Q0"] for f in fits])
+    err = np.array([f["Q0_err"] for f in fits])
+    ok = np.array([f["converged"] for f in fits], dtype=bool)
+    color = style.pop("color", "k")
+    label = style.pop("label", None)
+    if ok.any():
+        ax.errorbar(xs[ok], y[ok], yerr=err[ok], color=color, ls="-", lw=0.8, label=label,
+                    **style)
+    lo_hi = [y[ok] - np.nan_to_num(err[ok]), y[ok] + np.nan_to_num(err[ok])]
+    values = np.concatenate(lo_hi + ([np.array([reference])] if reference is not None
+                                     else []))
+    off, inside = [], ~ok
+    if (~ok).any() and values.size:
+        lo, hi = values.min(), values.max()
+        span = max(hi - lo, 0.1 * max(abs(lo), abs(hi)), 1e-12)
+        near = (y >= lo - 1.5 * span) & (y <= hi + 1.5 * span)
+        off = [x for x, k, n in zip(xs, ~ok, near) if k and not n]
+        inside = (~ok) & near
+    if inside.any():
+        ax.plot(xs[inside], y[inside], ls="none", mfc="none", color=color,
+                marker=style.get("marker", "o"),
+                label=None if ok.any() or label is None else label)
+    keep = np.concatenate([values, y[inside]])
+    previous = getattr(ax, "_extrapolated", None)  # several series: the union
+    if keep.size:
+        lo, hi = keep.min(), keep.max()
+        if previous is not None:
+            lo, hi = min(lo, previous[0]), max(hi, previous[1])
+        clip = bool(off) or (previous is not None and previous[2])
+        ax._extrapolated = (lo, hi, clip)
+        if clip:  # keep unconverged runaway values from setting the scale
+            span = max(hi - lo, 1e-3 * max(abs(lo), abs(hi), 1e-12))
+            ax.set_ylim(lo - 0.1 * span, hi + 0.1 * span)
+    if off:
+        ax.text(0.97, 0.03, "off scale, fit not converged: " +
+                ", ".join(rf"$\alpha={x:g}$" for x in off), transform=ax.transAxes,
+                ha="right", va="bottom", fontsize=6, color=color)
+    return int((~ok).sum())
 
 
 def save(fig, pdf, png):

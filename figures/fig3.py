@@ -1,5 +1,6 @@
-"""Fig. 3: v/w against phi for spheres (a) and alpha = 1.02 (b); v/w at
-phi_J(1.02) against gammadot with its fit (c); W against phi (d)."""
+"""Fig. 3: v/w against phi for spheres (a) and alpha = 1.02 (b), dashed lines
+at the respective phi_J; v/w at phi_J(1.02) against gammadot with its fit and
+[v/w]0 (c); W against phi at alpha = 1.02, with the legend of shear rates (d)."""
 from .common import (fit_curve, no_data, panels, phi_J_line, plot_against_phi,
                      plot_against_rate)
 
@@ -13,8 +14,8 @@ def draw(data):
             no_data(ax, f"v/w at alpha {alpha:.2f}")
         phi_J_line(ax, data, alpha)
     phi_J = data.phi_J_of(1.02)
-    if phi_J is None or not plot_against_rate(c, data, "v_over_w", 1.02, phi_J,
-                                              marker="o", ls="none", color="k"):
+    if not plot_against_rate(c, data, "v_over_w", 1.02, phi_J, marker="o", ls="none",
+                             color="k"):
         no_data(c, "v/w at phi_J(1.02)")
     else:
         fit_curve(c, data, "v_over_w", 1.02, phi_J, print_value=True, color="C3")

@@ -22,9 +22,20 @@ for needed in (1.0, 1.02):
         raise ValueError(f"config: scales.{SCALE}.alphas must contain {needed}")
 
 RATES = sorted(S["gammadots"])
-# The interpreter that runs Snakemake has the project installed: use it for
-# every step.
-PYTHON = sys.executable
+
+
+def _uses_conda():
+    try:
+        from snakemake.settings.types import DeploymentMethod
+
+        return DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method
+    except (ImportError, AttributeError):
+        return False
+
+
+# Every step runs the project's code: with --use-conda the environment's
+# python, else the interpreter that runs Snakemake (which has it installed).
+PYTHON = "python" if _uses_conda() else sys.executable
 RUN_PATH = ("results/{scale}/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/"
             "mu~{mu}/N~{N}.nc")
 FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10",
@@ -189,3 +200,14 @@ def expected_minutes(wildcards):
         float(wildcards.gammadot) * S["dt"])
     speed = SPEED_SPHERES if float(wildcards.alpha) == 1.0 else SPEED_SPHEROIDS
     return max(1, math.ceil(1.5 * steps * int(wildcards.N) / speed / 60 + 1))
+
+
+#: Runs expected to take at most this many minutes share one cluster
+#: submission (the Slurm profile bundles them with --group-components).
+SHORT_RUN_MINUTES = 10
+
+
+def short_run_group(wildcards):
+    """Cluster group of a run: short runs are batched, long ones go alone.
+    Ignored when running locally."""
+    return "short_runs" if expected_minutes(wildcards) <= SHORT_RUN_MINUTES else None

@@ -18,6 +18,8 @@ rule run:
     benchmark:
         "results/{scale}/benchmarks/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}.tsv"
     threads: 1
+    group:
+        short_run_group
     resources:
         runtime=expected_minutes,
         mem_mb=lambda wc: 500 + int(wc.N) // 20,

@@ -7,6 +7,8 @@ retries: 3              # a run that hit its time limit resumes from its checkpo
 latency-wait: 60
 rerun-incomplete: true
 printshellcmds: true
+group-components:
+  - short_runs=30       # runs expected under 10 minutes: 30 to a submission
 config:
   - wall_limit=true     # runs stop 5 minutes before their limit, checkpointed
 default-resources:
