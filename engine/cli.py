@@ -261,12 +261,13 @@ def main(argv=None):
     from .checkpoint import CheckpointError
     from .output import OutputError
     from .run import RunError
+    from .system import InstabilityError
 
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
-    except (SceneError, RunError, CheckpointError, OutputError) as error:
+    except (SceneError, RunError, CheckpointError, OutputError, InstabilityError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -27,9 +27,17 @@ from .scene import Scene
 REBUILD_MARGIN_FRACTION = 0.1
 
 #: Arrays and scalars that make up the dynamical state.
+#: Largest non-affine displacement per step, as a fraction of the smallest
+#: semi-axis, before a run is stopped as unstable (see ``_check_stable``).
+MAX_STEP_FRACTION = 0.25
+
 STATE_ARRAYS = ("pos", "vel", "omega", "quat", "force", "torque", "row_start",
                 "partner", "pair_lam", "build_pos")
 STATE_SCALARS = ("step", "offset", "strain_since_build", "strain_start")
+
+
+class InstabilityError(RuntimeError):
+    """The integration blew up (one-line message naming the time step)."""
 
 
 class System:
@@ -135,8 +143,31 @@ class System:
             self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
             self.step += done
             remaining -= done
+            self._check_stable()
             if rebuild:
                 self.rebuild_neighbours()
+
+    def _check_stable(self):
+        """Stop with a clear message when the integration has left its
+        stability limit: a non-finite state, or particles whose non-affine
+        motion per step exceeds a quarter of the smallest semi-axis (then
+        collisions are no longer resolved; the bounded contact force lets such
+        a run heat up without ever producing NaN)."""
+        scene = self.scene
+        finite = (np.isfinite(self.pos).all() and np.isfinite(self.vel).all()
+                  and np.isfinite(self.omega).all())
+        if finite:
+            nonaffine = self.vel.copy()
+            nonaffine[:, 0] -= scene.gammadot * self.pos[:, 1]
+            step_length = scene.dt * np.sqrt((nonaffine ** 2).sum(axis=1).max())
+            limit = MAX_STEP_FRACTION * self.particles.semi_minor.min()
+        if not finite or step_length > limit:
+            what = ("the state became non-finite" if not finite else
+                    f"particles move {step_length:.3g} per step (limit {limit:.3g})")
+            raise InstabilityError(
+                f"numerical instability: {what} by step {self.step} (strain "
+                f"{self.strain:.4g}); the time step dt = {scene.dt:g} is too large for "
+                f"this scene, reduce it")
 
     def steps_for_strain(self, strain):
         """Number of steps that covers ``strain`` at this scene's shear rate."""

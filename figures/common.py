@@ -6,7 +6,10 @@ the jamming densities. Figures only read these datasets.
 
 Visual language: shear rates coloured from low (dark) to high (light) on one
 log-scaled colour map in every figure; one marker per aspect ratio; panel
-letters (a), (b), ...; widths for a two-column paper; vector PDF plus PNG.
+letters (a), (b), ... above the axes (clear of the data); widths for a
+two-column paper; vector PDF plus PNG. Curves that are one per aspect ratio
+(not per rate) take ``alpha_color``. Extrapolated values: filled with error
+bars where the fit converged, open (and dotted fit curves) where it did not.
 A panel whose data the scale did not produce says so instead of failing.
 """
 import dataclasses

@@ -35,6 +35,7 @@ def draw(data):
         no_data(b, "viscosity with phi_J of alpha 1.00, 1.02")
     a.set_xlabel(LABELS["phi"])
     b.set_xlabel(r"$\phi/\phi_J(\alpha)$")
-    if drawn_a:
-        a.legend(loc="upper left", ncol=2, fontsize=5.5)
+    if drawn_a:  # below the panels, clear of the data
+        handles, labels = a.get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=6)
     return fig

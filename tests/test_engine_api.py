@@ -89,3 +89,14 @@ def test_bench_bad_input_is_one_line_error():
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0
     assert "alpha" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_too_large_time_step_is_reported_not_silent():
+    """An explicit scheme far past its stability limit ends in a clear error
+    naming the time step, not in NaN results."""
+    from engine.system import InstabilityError
+
+    scene = Scene(N=64, alpha=1.0, phi=0.62, gammadot=1e-2, dt=8.0, k_d=0.0)
+    system = System.create(scene)
+    with pytest.raises(InstabilityError, match="dt = 8"):
+        system.advance_steps(5000)

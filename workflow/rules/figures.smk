@@ -1,6 +1,6 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
 # targets. The figure's module is an input, so editing it redraws that figure
-# and nothing else.
+# and nothing else; editing the shared style (figures/common.py) redraws all.
 
 
 rule figure:
@@ -11,6 +11,7 @@ rule figure:
         extrapolations="results/{scale}/datasets/{figure}-extrapolations.nc",
         phi_J=lambda wc: phi_J_inputs(wc.figure),
         code=os.path.join(workflow.basedir, "figures", "{figure}.py"),
+        style=os.path.join(workflow.basedir, "figures", "common.py"),
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
         png="results/{scale}/figures/{figure}.png",

@@ -1,0 +1,326 @@
+"""The figure modules (FIGURES.md) drawn from synthetic datasets with the layout of
+the pipeline's: runs along ``run`` (analysis/aggregate.py), extrapolations over
+``alpha, phi, mu, N`` (analysis/fits.py) and phi_J along ``alpha``
+(analysis/__main__.py). Checks panels, axis labels and scales, that missing data
+say so instead of failing, plotted values against the known ones, and the
+command line."""
+import importlib
+import math
+import subprocess
+import sys
+
+import matplotlib
+import numpy as np
+import pytest
+import xarray as xr
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from figures.common import NO_DATA, FigureData, load  # noqa: E402
+
+ALPHAS = (1.0, 1.02, 1.5)
+PHI_J = {1.0: 0.648, 1.02: 0.652, 1.5: 0.70}
+PHIS = (0.50, 0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66, 0.70)
+RATES = (1e-7, 1e-6, 1e-5, 1e-4)
+N_SMALL, N_LARGE = 256, 1024
+B = 0.5  # the exponent of every synthetic Q = Q0 + a gammadot^b
+EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p")
+
+
+def q0(name, alpha, phi):
+    """The known gammadot -> 0 value of each quantity."""
+    d, e = phi - 0.6, alpha - 1.0
+    return {
+        "p": 1e-3 + 0.01 * d, "sigma": 1e-3 + 0.005 * d, "eta": 2.0 + 10 * d,
+        "v": 1e-3, "w": 2e-3, "v_over_w": 0.5 + d + 0.1 * e,
+        "W": math.nan if e == 0 else 1.0 + e,
+        "wz_over_gammadot": -0.5 / alpha ** 4,
+        "frac_T": 1.5 - d - e, "frac_X": -1.0 + d + e, "frac_R": 0.5 + 0.2 * e,
+        "gRT": -0.8 + d, "vC_over_gammadot": 1.0 + d,
+    }[name]
+
+
+AMPLITUDE = {"p": 1.0, "sigma": 0.5, "eta": -50.0, "v": 0.1, "w": 0.1, "v_over_w": 5.0,
+             "W": 3.0, "wz_over_gammadot": 10.0, "frac_T": 2.0, "frac_X": -2.0,
+             "frac_R": 1.0, "gRT": 1.0, "vC_over_gammadot": -5.0}
+
+
+def scenes():
+    """(alpha, phi, gammadot, mu, N) of every synthetic run: the phi grid at
+    mu = inf, N = 256 for every alpha; mu = 0.1 at alpha = 1.02; N = 1024 at
+    each phi_J."""
+    out = []
+    for alpha in ALPHAS:
+        for phi in PHIS:
+            for g in RATES:
+                out.append((alpha, phi, g, math.inf, N_SMALL))
+                if alpha == 1.02:
+                    out.append((alpha, phi, g, 0.1, N_SMALL))
+        out += [(alpha, PHI_J[alpha], g, math.inf, N_LARGE) for g in RATES]
+    return out
+
+
+def synthetic(unconverged=()):
+    """Runs, extrapolations and phi_J datasets with known values;
+    ``unconverged`` lists (name, alpha) whose fit at phi_J is marked as not
+    converged with a runaway Q0 = 100."""
+    runs = scenes()
+    variables = {}
+    for name in AMPLITUDE:
+        values = np.array([q0(name, a, phi) + AMPLITUDE[name] * g ** B
+                           for a, phi, g, _, _ in runs])
+        variables[name] = ("run", values)
+        variables[f"{name}_err"] = ("run", 0.01 * np.abs(values) + 1e-4)
+    coords = {key: ("run", np.array([s[k] for s in runs], dtype=np.int64 if key == "N"
+                                    else float))
+              for k, key in enumerate(("alpha", "phi", "gammadot", "mu", "N"))}
+    runs_ds = xr.Dataset(variables, coords=coords)
+    runs_ds["wall_time"] = ("run", np.ones(len(runs)))
+
+    mus, Ns = [0.1, math.inf], [N_SMALL, N_LARGE]
+    present = {(a, phi, mu, N) for a, phi, _, mu, N in runs}
+    shape = (len(ALPHAS), len(PHIS), len(mus), len(Ns))
+    ex = {}
+    for name in EXTRAPOLATED:
+        fields = {k: np.full(shape, np.nan) for k in ("0", "0_err", "a", "a_err", "b", "b_err")}
+        converged = np.zeros(shape, dtype=bool)
+        for i, a in enumerate(ALPHAS):
+            for j, phi in enumerate(PHIS):
+                for k, mu in enumerate(mus):
+                    for m, N in enumerate(Ns):
+                        value = q0(name, a, phi)
+                        if (a, phi, mu, N) not in present or not np.isfinite(value):
+                            continue
+                        fields["0"][i, j, k, m] = value
+                        fields["0_err"][i, j, k, m] = 0.01
+                        fields["a"][i, j, k, m] = AMPLITUDE[name]
+                        fields["a_err"][i, j, k, m] = 0.1
+                        fields["b"][i, j, k, m] = B
+                        fields["b_err"][i, j, k, m] = 0.05
+                        converged[i, j, k, m] = True
+                        if (name, a) in unconverged and phi == PHI_J[a]:
+                            fields["0"][i, j, k, m] = 100.0
+                            fields["0_err"][i, j, k, m] = 1e4
+                            converged[i, j, k, m] = False
+        dims = ("alpha", "phi", "mu", "N")
+        for key, values in fields.items():
+            ex[f"{name}_{key}"] = (dims, values)
+        ex[f"{name}_converged"] = (dims, converged)
+    ex_ds = xr.Dataset(ex, coords={"alpha": list(ALPHAS), "phi": list(PHIS), "mu": mus,
+                                   "N": Ns})
+
+    phi_J = xr.Dataset({
+        "phi_J": ("alpha", [PHI_J[a] + 1e-4 for a in ALPHAS]),
+        "phi_J_err": ("alpha", [np.nan, np.nan, 0.003]),
+        "phi_J_used": ("alpha", [PHI_J[a] for a in ALPHAS]),
+        "method": ("alpha", np.array(["configured", "configured", "exponent"])),
+        "configured": ("alpha", [True, True, False]),
+    }, coords={"alpha": list(ALPHAS)})
+    return runs_ds, ex_ds, phi_J
+
+
+@pytest.fixture(scope="module")
+def data():
+    return FigureData(*synthetic())
+
+
+def draw(name, data):
+    return importlib.import_module(f"figures.{name}").draw(data)
+
+
+def visible_axes(fig):
+    return [ax for ax in fig.axes if ax.get_visible()]
+
+
+def texts(ax):
+    return " ".join(t.get_text() for t in ax.texts)
+
+
+GD, PHI, ALPHA = r"$\dot\gamma$", r"$\phi$", r"$\alpha$"
+# figure: [(x label, y label (substring), x scale, y scale) per panel]
+EXPECTED = {
+    "fig2": [(PHI, r"$\sigma/\dot\gamma$", "linear", "log"),
+             (r"$\phi/\phi_J(\alpha)$", r"$\sigma/\dot\gamma$", "linear", "log")],
+    "fig3": [(PHI, r"$v/\omega$", "linear", "linear"), (PHI, r"$v/\omega$", "linear", "linear"),
+             (GD, r"$v/\omega$", "log", "linear"), (PHI, r"$W$", "linear", "linear")],
+    "fig4": [(PHI, r"$T/\langle v_C^2\rangle$", "linear", "linear"),
+             (PHI, r"$X/\langle v_C^2\rangle$", "linear", "linear"),
+             (PHI, r"$R/\langle v_C^2\rangle$", "linear", "linear")],
+    "fig5": [(GD, r"$p$", "log", "log"), (ALPHA, r"$\phi_J$", "linear", "linear")],
+    "fig6": [(ALPHA, r"$W_0$", "linear", "linear"), (ALPHA, r"$[v/\omega]_0$", "linear", "linear"),
+             (ALPHA, r"\langle v_C^2\rangle", "linear", "linear"),
+             (ALPHA, r"$-[\omega_z/\dot\gamma]_0$", "linear", "linear")],
+    "fig7": [(PHI, r"$v/\omega$", "linear", "linear")],
+    "fig8": [(GD, r"$v/\dot\gamma$", "log", "log"), (GD, r"$\omega/\dot\gamma$", "log", "log")],
+    "fig9": [(GD, r"$v_C/\dot\gamma$", "log", "log"), (GD, r"$v_C/\dot\gamma$", "log", "log")],
+    "fig10": [(PHI, r"$g_{RT}$", "linear", "linear")],
+    "fig11": [(GD, r"$W$", "log", "linear"), (GD, r"$v/\omega$", "log", "linear"),
+              (GD, r"$-\omega_z/\dot\gamma$", "log", "linear")],
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED, key=lambda n: int(n[3:])))
+def test_panels_labels_scales(name, data):
+    fig = draw(name, data)
+    try:
+        axes = visible_axes(fig)
+        expected = EXPECTED[name]
+        assert len(axes) == len(expected)
+        assert fig.get_size_inches()[0] in (3.4, 7.0)  # one column or the page
+        for k, (ax, (xlabel, ylabel, xscale, yscale)) in enumerate(zip(axes, expected)):
+            where = f"{name} panel {chr(ord('a') + k)}"
+            assert ax.get_xlabel() == xlabel, where
+            assert ylabel in ax.get_ylabel(), (where, ax.get_ylabel())
+            assert ax.get_xscale() == xscale, where
+            assert ax.get_yscale() == yscale, where
+            assert NO_DATA not in texts(ax), where  # the synthetic data cover every panel
+            assert ax.lines or ax.collections, where
+            if len(axes) > 1:  # letters above the axes, not over the data
+                assert ax.get_title(loc="left") == f"({chr(ord('a') + k)})", where
+                assert not any(t.get_text().startswith("(") for t in ax.texts), where
+    finally:
+        plt.close(fig)
+
+
+def _legend_texts(legend):
+    return [t.get_text() for t in legend.get_texts()] if legend is not None else []
+
+
+def test_fig3_d_carries_the_legend_of_shear_rates(data):
+    fig = draw("fig3", data)
+    labels = _legend_texts(visible_axes(fig)[3].get_legend())
+    plt.close(fig)
+    assert len(labels) == len(RATES)
+    assert all(r"\dot\gamma" in label for label in labels)
+
+
+def test_fig3_c_prints_the_extrapolated_value(data):
+    fig = draw("fig3", data)
+    text = texts(visible_axes(fig)[2])
+    plt.close(fig)
+    assert rf"= {q0('v_over_w', 1.02, 0.652):.3g}" in text and r"[v/\omega]_0" in text
+
+
+def test_fig3_phi_J_lines(data):
+    fig = draw("fig3", data)
+    a, b = visible_axes(fig)[:2]
+    lines = [[line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == "--"
+              and np.ptp(line.get_xdata()) == 0] for ax in (a, b)]
+    plt.close(fig)
+    assert np.isclose(lines[0], 0.648).any() and np.isclose(lines[1], 0.652).any()
+
+
+def _points(ax):
+    """All plotted (x, y) data points of a panel, lines of data only."""
+    xs, ys = [], []
+    for line in ax.lines:
+        x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        if line.get_transform() is ax.transData and x.size:
+            xs.append(x)
+            ys.append(y)
+    return (np.concatenate(xs), np.concatenate(ys)) if xs else (np.array([]), np.array([]))
+
+
+def test_fig6_d_minus_wz_with_the_spheres_reference(data):
+    fig = draw("fig6", data)
+    d = visible_axes(fig)[3]
+    reference = [line for line in d.lines if line.get_linestyle() == ":"
+                 and np.allclose(line.get_ydata(), 0.5)]
+    x, y = _points(d)
+    plt.close(fig)
+    assert reference, "dotted line at the spheres' value 1/2"
+    for alpha in ALPHAS:  # plotted as -[wz/gammadot]0, positive
+        assert np.isclose(y[np.isclose(x, alpha)], -q0("wz_over_gammadot", alpha, 0)).any()
+
+
+def test_fig6_a_ellipsoids_only_and_known_values(data):
+    fig = draw("fig6", data)
+    a = visible_axes(fig)[0]
+    x, y = _points(a)
+    plt.close(fig)
+    assert not np.isclose(x, 1.0).any()
+    for alpha in (1.02, 1.5):
+        assert np.isclose(y[np.isclose(x, alpha)], q0("W", alpha, PHI_J[alpha])).any()
+
+
+def test_fig6_unconverged_fit_does_not_set_the_scale():
+    fig = draw("fig6", FigureData(*synthetic(unconverged=[("v_over_w", 1.5)])))
+    b = visible_axes(fig)[1]
+    text, (lo, hi) = texts(b), b.get_ylim()
+    plt.close(fig)
+    assert "not converged" in text and hi < 10
+
+
+def test_fig5_spheres_big_open_circles(data):
+    fig = draw("fig5", data)
+    a = visible_axes(fig)[0]
+    spheres = [line for line in a.lines if "spheres" in str(line.get_label())
+               or line.get_marker() == "o" and line.get_markerfacecolor() == "none"]
+    plt.close(fig)
+    assert spheres and spheres[0].get_marker() == "o"
+    assert spheres[0].get_markersize() > matplotlib.rcParams["lines.markersize"]
+
+
+def test_fig11_c_uses_the_large_N_runs(data):
+    fig = draw("fig11", data)
+    c = visible_axes(fig)[2]
+    x, y = _points(c)
+    plt.close(fig)
+    sphere = -(q0("wz_over_gammadot", 1.0, 0.648) + AMPLITUDE["wz_over_gammadot"]
+               * np.array(RATES) ** B)
+    assert np.isclose(y[:, None], sphere[None, :]).any(axis=0).all()
+
+
+def _without(ds, alpha):
+    return ds.isel(run=np.flatnonzero(~np.isclose(ds["alpha"].values, alpha)))
+
+
+def test_missing_panel_says_so():
+    runs, ex, phi_J = synthetic()
+    fig = draw("fig3", FigureData(_without(runs, 1.02), ex, phi_J))
+    a, b, c, d = visible_axes(fig)
+    assert NO_DATA not in texts(a)
+    for ax in (b, c, d):
+        assert NO_DATA in texts(ax)
+    assert b.get_xlabel() == PHI and c.get_xscale() == "log"  # still labelled
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED, key=lambda n: int(n[3:])))
+def test_no_runs_at_all(name):
+    runs, ex, _ = synthetic()
+    empty = FigureData(runs.isel(run=[]), ex.isel(alpha=[]), xr.Dataset())
+    fig = draw(name, empty)
+    axes = visible_axes(fig)
+    assert len(axes) == len(EXPECTED[name])
+    assert all(NO_DATA in texts(ax) for ax in axes)
+    plt.close(fig)
+
+
+def test_command_line_writes_pdf_and_png(tmp_path):
+    runs, ex, phi_J = synthetic()
+    runs.to_netcdf(tmp_path / "runs.nc", engine="netcdf4")
+    ex.to_netcdf(tmp_path / "ex.nc", engine="netcdf4")
+    parts = []
+    for k, alpha in enumerate(ALPHAS):
+        path = tmp_path / f"alpha~{alpha:.2f}.nc"
+        phi_J.isel(alpha=[k]).to_netcdf(path, engine="netcdf4")
+        parts.append(str(path))
+    loaded = load(tmp_path / "runs.nc", tmp_path / "ex.nc", parts)
+    assert loaded.phi_J_of(1.02) == 0.652
+    pdf, png = tmp_path / "fig4.pdf", tmp_path / "fig4.png"
+    result = subprocess.run(
+        [sys.executable, "-m", "figures", "fig4", "--runs", str(tmp_path / "runs.nc"),
+         "--extrapolations", str(tmp_path / "ex.nc"), "--phi-j", *parts, "--pdf", str(pdf),
+         "--png", str(png)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert pdf.read_bytes()[:4] == b"%PDF" and pdf.stat().st_size > 1000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 1000
+
+
+def test_command_line_unknown_figure(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "figures", "fig99", "--runs", "r.nc",
+                             "--extrapolations", "e.nc", "--pdf", "a.pdf", "--png", "a.png"],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert result.returncode == 2 and "fig99" in result.stderr
