@@ -247,7 +247,7 @@ def test_fig6_a_ellipsoids_only_and_known_values(data):
 def test_fig6_unconverged_fit_does_not_set_the_scale():
     fig = draw("fig6", FigureData(*synthetic(unconverged=[("v_over_w", 1.5)])))
     b = visible_axes(fig)[1]
-    text, (lo, hi) = texts(b), b.get_ylim()
+    text, (_, hi) = texts(b), b.get_ylim()
     plt.close(fig)
     assert "not converged" in text and hi < 10
 

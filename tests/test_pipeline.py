@@ -1,7 +1,6 @@
 """The Snakemake pipeline: lint, dry runs of every scale, config validation,
 and the smoke scale end to end (every dataset and every figure file)."""
 import os
-import shutil
 import subprocess
 import sys
 import time
