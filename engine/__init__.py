@@ -3,7 +3,11 @@
 Public API: ``Scene`` (what to simulate) and ``System`` (the state and the
 time stepping); ``python -m engine --help`` for the command line.
 """
-from .scene import Scene, SceneError
-from .system import System
+from .cache import invalidate_stale_kernels
+
+invalidate_stale_kernels()
+
+from .scene import Scene, SceneError  # noqa: E402 - after the cache check
+from .system import System  # noqa: E402
 
 __all__ = ["Scene", "SceneError", "System"]

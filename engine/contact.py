@@ -36,6 +36,10 @@ import numpy as np
 #: bracket each step, so 60 iterations reach machine precision from any start.
 MAX_NEWTON_ITERATIONS = 60
 
+#: After a Newton step no longer than this, the next iterate's stopping test
+#: uses the previous ``F''`` (which changed by ``O(step)``) and saves a solve.
+CURVATURE_REUSE_STEP = 1e-3
+
 
 @nb.njit(cache=True, inline="always")
 def sphere_contact(rx, ry, rz, radius_i, radius_j):
@@ -86,43 +90,54 @@ def _solve_shape_system(vx, vy, vz, uix, uiy, uiz, ujx, ujy, ujz,
 
 
 @nb.njit(cache=True, inline="always")
-def _contact_function_derivatives(lam, rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
-                                  bi2, bj2, ei, ej, cos_ij):
-    """``F(lam)``, ``F'(lam)``, ``F''(lam)`` and ``x = G^-1 r`` at one ``lam``.
+def _contact_function_value(lam, rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
+                            bi2, bj2, ei, ej, cos_ij):
+    """``F(lam)`` and ``x = G(lam)^-1 r`` (one 2x2 solve).
 
-    With ``h = r . G^-1 r`` and ``G' = A_j^-1 - A_i^-1``:
-    ``h' = -x . G' x`` and ``h'' = 2 (G' x) . G^-1 (G' x)``, so
-    ``F' = (1 - 2 lam) h + lam (1 - lam) h'`` and
-    ``F'' = -2 h + 2 (1 - 2 lam) h' + lam (1 - lam) h''``.
-    """
+    Returns ``(f, h, x_x, x_y, x_z, iso, aniso_i, aniso_j)`` with
+    ``h = r . x``; the last three describe ``G(lam)`` for a further solve."""
     iso = (1.0 - lam) * bi2 + lam * bj2
     aniso_i = (1.0 - lam) * ei
     aniso_j = lam * ej
     xx, xy, xz = _solve_shape_system(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
                                      iso, aniso_i, aniso_j, cos_ij)
     h = rx * xx + ry * xy + rz * xz
+    return lam * (1.0 - lam) * h, h, xx, xy, xz, iso, aniso_i, aniso_j
+
+
+@nb.njit(cache=True, inline="always")
+def _contact_function_slope(lam, h, xx, xy, xz, uix, uiy, uiz, ujx, ujy, ujz,
+                            bi2, bj2, ei, ej):
+    """``F'(lam)`` from ``x`` (no solve), and ``s = G' x`` for ``F''``.
+
+    With ``h = r . G^-1 r`` and ``G' = A_j^-1 - A_i^-1``: ``h' = -x . G' x``
+    and ``F' = (1 - 2 lam) h + lam (1 - lam) h'``."""
     x_on_ui = uix * xx + uiy * xy + uiz * xz
     x_on_uj = ujx * xx + ujy * xy + ujz * xz
-    # s = G' x
     dbb = bj2 - bi2
     sx = dbb * xx + ej * x_on_uj * ujx - ei * x_on_ui * uix
     sy = dbb * xy + ej * x_on_uj * ujy - ei * x_on_ui * uiy
     sz = dbb * xz + ej * x_on_uj * ujz - ei * x_on_ui * uiz
     dh = -(xx * sx + xy * sy + xz * sz)
+    df = (1.0 - 2.0 * lam) * h + lam * (1.0 - lam) * dh
+    return df, dh, sx, sy, sz, x_on_ui
+
+
+@nb.njit(cache=True, inline="always")
+def _contact_function_curvature(lam, h, dh, sx, sy, sz, uix, uiy, uiz, ujx, ujy, ujz,
+                                iso, aniso_i, aniso_j, cos_ij):
+    """``F''(lam)`` (a second solve): ``h'' = 2 s . G^-1 s`` with ``s = G' x``
+    (``G'' = 0``), so ``F'' = -2 h + 2 (1 - 2 lam) h' + lam (1 - lam) h''``."""
     zx, zy, zz = _solve_shape_system(sx, sy, sz, uix, uiy, uiz, ujx, ujy, ujz,
                                      iso, aniso_i, aniso_j, cos_ij)
     d2h = 2.0 * (sx * zx + sy * zy + sz * zz)
-    w = lam * (1.0 - lam)
-    f = w * h
-    df = (1.0 - 2.0 * lam) * h + w * dh
-    d2f = -2.0 * h + 2.0 * (1.0 - 2.0 * lam) * dh + w * d2h
-    return f, df, d2f, xx, xy, xz, x_on_ui
+    return -2.0 * h + 2.0 * (1.0 - 2.0 * lam) * dh + lam * (1.0 - lam) * d2h
 
 
 @nb.njit(cache=True, inline="always")
 def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
                      semi_major_i, semi_minor_i, semi_major_j, semi_minor_j,
-                     lam_start, tolerance):
+                     lam_start, tolerance, reject_at=np.inf):
     """Perram–Wertheim contact of two spheroids by safeguarded Newton on ``F'``.
 
     ``F'(0) = h(0) > 0`` and ``F'(1) = -h(1) < 0``, so ``[0, 1]`` brackets the
@@ -132,13 +147,32 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
     step is below ``tolerance`` in ``lam``; the error of ``lam*`` is then about
     that step, the error of ``delta`` second order in it.
 
+    Cost: each iterate needs one 2x2 solve for ``F`` and ``F'`` and a second
+    one for ``F''``. The second is skipped when the step estimated with the
+    previous iterate's ``F''`` is already below ``tolerance`` (after a Newton
+    step shorter than ``CURVATURE_REUSE_STEP``, ``F''`` has changed only by
+    ``O(step)``), so a warm-started pair usually costs
+    three solves.
+
+    Early exit: every ``F(lam)`` is a lower bound of ``F_ij = max F``, so as
+    soon as an iterate has ``F(lam) >= reject_at`` the pair is known to have
+    ``delta^2 >= reject_at`` and the solve stops. With ``reject_at = 1`` a
+    pair that does not overlap costs one solve (the warm start is close to
+    ``lam*``); the result then has ``delta = sqrt(F(lam))`` (a lower bound),
+    a zero gradient and arm, and ``lam = lam_start``. Pass ``np.inf`` for
+    the exact ``delta`` of any pair.
+
     ``lam_start`` warm-starts the solve (the pair's ``lam*`` from the previous
     force evaluation).
 
     Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, lam,
     iterations)``; ``arm`` is the contact point relative to the centre of
     ``i``; ``lam`` is the value the geometry was computed at (within
-    ``tolerance`` of ``lam*``), the next warm start. Coincident centres give ``delta = 0`` with a zero gradient.
+    ``tolerance`` of ``lam*``), the next warm start. Coincident centres give
+    ``delta = 0`` with a zero gradient.
+
+    Tests: ``tests/test_contact.py`` (against a 40-digit reference, early
+    exit only for non-overlapping pairs, iteration counts).
     """
     bi2 = semi_minor_i * semi_minor_i
     bj2 = semi_minor_j * semi_minor_j
@@ -152,16 +186,26 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
     hi = 1.0
     lam = min(max(lam_start, 1e-12), 1.0 - 1e-12)
     iterations = 0
+    curvature = 0.0  # F'' of the previous iterate; 0 until one is known
     while True:
         iterations += 1
-        f, df, d2f, xx, xy, xz, x_on_ui = _contact_function_derivatives(
+        f, h, xx, xy, xz, iso, aniso_i, aniso_j = _contact_function_value(
             lam, rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz, bi2, bj2, ei, ej, cos_ij)
+        if f >= reject_at:
+            return (np.sqrt(f), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lam_start, iterations)
+        df, dh, sx, sy, sz, x_on_ui = _contact_function_slope(
+            lam, h, xx, xy, xz, uix, uiy, uiz, ujx, ujy, ujz, bi2, bj2, ei, ej)
         if df > 0.0:
             lo = lam
         else:
             hi = lam
-        if d2f < 0.0:
-            step = -df / d2f
+        if curvature < 0.0 and abs(df) <= tolerance * -curvature:
+            break
+        curvature = _contact_function_curvature(lam, h, dh, sx, sy, sz, uix, uiy, uiz,
+                                                ujx, ujy, ujz, iso, aniso_i, aniso_j,
+                                                cos_ij)
+        if curvature < 0.0:
+            step = -df / curvature
         else:
             step = np.inf
         if abs(step) <= tolerance or iterations >= MAX_NEWTON_ITERATIONS \
@@ -170,6 +214,9 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
         trial = lam + step
         if not (lo < trial < hi):
             trial = 0.5 * (lo + hi)
+            curvature = 0.0
+        elif abs(step) > CURVATURE_REUSE_STEP:
+            curvature = 0.0
         lam = trial
 
     delta = np.sqrt(max(f, 0.0))

@@ -34,9 +34,11 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
     """Geometry of listed pair ``k``.
 
     Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
-    image_y, iterations)``; ``delta = inf`` (and nothing else meaningful) when
-    the bounding spheres do not overlap, which skips the solve. Updates the
-    pair's warm-start ``lam`` for spheroids.
+    image_y, iterations)``. Only pairs in contact (``delta < 1``) get their
+    geometry: when the bounding spheres do not overlap ``delta = inf`` and the
+    solve is skipped, and a spheroid solve stops as soon as it proves
+    ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
+    warm-start ``lam`` for spheroids in contact.
     """
     i = first[k]
     j = partner[k]
@@ -50,7 +52,7 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
             rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
             axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j],
-            pair_lam[k], tolerance)
+            pair_lam[k], tolerance, 1.0)
         pair_lam[k] = lam
         return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations)
     delta, gx, gy, gz, ax, ay, az = sphere_contact(rx, ry, rz, semi_major[i],
@@ -112,85 +114,135 @@ def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
     return tx, ty, tz, qx, qy, qz
 
 
+@nb.njit(cache=True, inline="always")
+def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel,
+                          omega, shear_velocity, k_e, k_d, mu, capped):
+    """Force on ``i`` and torques on ``i`` and ``j`` of a pair in contact, from
+    its geometry (``pair_contact``). Returns ``(fx, fy, fz, tix, tiy, tiz,
+    tjx, tjy, tjz)``."""
+    elastic = -k_e * (1.0 - delta)
+    tx, ty, tz, qx, qy, qz = contact_velocity(i, j, image_y, ax, ay, az, rx, ry, rz, vel,
+                                              omega, shear_velocity)
+    dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz, elastic,
+                                   k_d, mu, capped)
+    fx = elastic * gx + dx
+    fy = elastic * gy + dy
+    fz = elastic * gz + dz
+    # torque on j: its arm (arm_i - r) crossed with the force -f on it
+    bx = ax - rx
+    by = ay - ry
+    bz = az - rz
+    return (fx, fy, fz, ay * fz - az * fy, az * fx - ax * fz, ax * fy - ay * fx,
+            bz * fy - by * fz, bx * fz - bz * fx, by * fx - bx * fy)
+
+
 @nb.njit(cache=True, parallel=True)
 def pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
                 pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                spheroid, capped, pair_force, pair_torque_i, pair_torque_j):
-    """Force on ``i`` and torques on ``i`` and ``j`` for every listed pair.
-
-    Returns the total number of contact-solver iterations (0 for spheres).
-    """
+                spheroid, capped, touching, pair_force, pair_torque_i, pair_torque_j):
+    """Pair terms of every listed pair, in parallel: ``touching[k]`` says
+    whether pair ``k`` is in contact, and only then are its force on ``i`` and
+    torques on ``i`` and ``j`` written (the rest is left as it was: the sum
+    skips it). Returns the total number of contact-solver iterations (0 for
+    spheres)."""
     shear_velocity = gammadot * box_length
     iterations_total = 0
     for k in nb.prange(first.shape[0]):
         (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
-            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-            box_length, offset, tolerance, spheroid)
+            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
+            offset, tolerance, spheroid)
         iterations_total += iterations
-        if delta >= 1.0:
-            for d in range(3):
-                pair_force[k, d] = 0.0
-                pair_torque_i[k, d] = 0.0
-                pair_torque_j[k, d] = 0.0
-            continue
-        i = first[k]
-        j = partner[k]
-        elastic = -k_e * (1.0 - delta)
-        fx = elastic * gx
-        fy = elastic * gy
-        fz = elastic * gz
-        tx, ty, tz, qx, qy, qz = contact_velocity(i, j, image_y, ax, ay, az, rx, ry, rz,
-                                                  vel, omega, shear_velocity)
-        dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz, elastic,
-                                       k_d, mu, capped)
-        fx += dx
-        fy += dy
-        fz += dz
-        pair_force[k, 0] = fx
-        pair_force[k, 1] = fy
-        pair_force[k, 2] = fz
-        pair_torque_i[k, 0] = ay * fz - az * fy
-        pair_torque_i[k, 1] = az * fx - ax * fz
-        pair_torque_i[k, 2] = ax * fy - ay * fx
-        # torque on j: (arm_i - r) x (-f)
-        bx = ax - rx
-        by = ay - ry
-        bz = az - rz
-        pair_torque_j[k, 0] = -(by * fz - bz * fy)
-        pair_torque_j[k, 1] = -(bz * fx - bx * fz)
-        pair_torque_j[k, 2] = -(bx * fy - by * fx)
+        touching[k] = delta < 1.0
+        if delta < 1.0:
+            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                first[k], partner[k], delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y,
+                vel, omega, shear_velocity, k_e, k_d, mu, capped)
+            pair_force[k, 0] = fx
+            pair_force[k, 1] = fy
+            pair_force[k, 2] = fz
+            pair_torque_i[k, 0] = tix
+            pair_torque_i[k, 1] = tiy
+            pair_torque_i[k, 2] = tiz
+            pair_torque_j[k, 0] = tjx
+            pair_torque_j[k, 1] = tjy
+            pair_torque_j[k, 2] = tjz
     return iterations_total
 
 
 @nb.njit(cache=True, parallel=True)
-def sum_pair_forces(row_start, col_start, col_pair, pair_force, pair_torque_i,
+def sum_pair_forces(row_start, col_start, col_pair, touching, pair_force, pair_torque_i,
                     pair_torque_j, force, torque):
-    """Per-particle totals of the pair terms, in a fixed order (independent of
-    the thread count)."""
+    """Per-particle totals of the pair terms of pairs in contact, in a fixed
+    order independent of the thread count: first the pairs in which the
+    particle is the second member, then its own row, each by increasing pair
+    index (the order in which ``scatter_pair_forces`` adds them)."""
     for i in nb.prange(force.shape[0]):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
-        for k in range(row_start[i], row_start[i + 1]):
-            fx += pair_force[k, 0]
-            fy += pair_force[k, 1]
-            fz += pair_force[k, 2]
-            tx += pair_torque_i[k, 0]
-            ty += pair_torque_i[k, 1]
-            tz += pair_torque_i[k, 2]
         for m in range(col_start[i], col_start[i + 1]):
             k = col_pair[m]
-            fx -= pair_force[k, 0]
-            fy -= pair_force[k, 1]
-            fz -= pair_force[k, 2]
-            tx += pair_torque_j[k, 0]
-            ty += pair_torque_j[k, 1]
-            tz += pair_torque_j[k, 2]
+            if touching[k]:
+                fx -= pair_force[k, 0]
+                fy -= pair_force[k, 1]
+                fz -= pair_force[k, 2]
+                tx += pair_torque_j[k, 0]
+                ty += pair_torque_j[k, 1]
+                tz += pair_torque_j[k, 2]
+        for k in range(row_start[i], row_start[i + 1]):
+            if touching[k]:
+                fx += pair_force[k, 0]
+                fy += pair_force[k, 1]
+                fz += pair_force[k, 2]
+                tx += pair_torque_i[k, 0]
+                ty += pair_torque_i[k, 1]
+                tz += pair_torque_i[k, 2]
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
         torque[i, 0] = tx
         torque[i, 1] = ty
         torque[i, 2] = tz
+
+
+@nb.njit(cache=True)
+def scatter_pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
+                        pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
+                        spheroid, capped, force, torque):
+    """Forces and torques on every particle in one serial pass, adding each
+    pair's terms to both particles as it goes (no pair storage): the fast
+    path on one thread. Returns the solver iterations.
+
+    Bit for bit the result of ``pair_forces`` + ``sum_pair_forces``: pairs
+    are listed by first member, so every pair in which ``i`` is the second
+    member comes before ``i``'s own row, the order that sum uses."""
+    shear_velocity = gammadot * box_length
+    iterations_total = 0
+    force[:] = 0.0
+    torque[:] = 0.0
+    for k in range(first.shape[0]):
+        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
+            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
+            offset, tolerance, spheroid)
+        iterations_total += iterations
+        if delta < 1.0:
+            i = first[k]
+            j = partner[k]
+            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
+                shear_velocity, k_e, k_d, mu, capped)
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= fz
+            torque[i, 0] += tix
+            torque[i, 1] += tiy
+            torque[i, 2] += tiz
+            torque[j, 0] += tjx
+            torque[j, 1] += tjy
+            torque[j, 2] += tjz
+    return iterations_total
 
 
 @nb.njit(cache=True)

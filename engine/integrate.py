@@ -32,7 +32,7 @@ import numpy as np
 from numba import literally
 
 from .box import advance_offset
-from .forces import pair_forces, sum_pair_forces
+from .forces import pair_forces, scatter_pair_forces, sum_pair_forces
 from .neighbours import max_nonaffine_displacement, needs_rebuild
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
@@ -51,20 +51,29 @@ def symmetry_axes(quat, axis):
 @nb.njit(cache=True)
 def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor,
                     row_start, partner, first, col_start, col_pair, pair_lam,
-                    pair_work, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                    spheroid, capped, force, torque):
+                    touching, pair_work, box_length, offset, gammadot, k_e, k_d, mu,
+                    tolerance, spheroid, capped, serial, force, torque):
     """Forces and torques on every particle. Returns solver iterations.
+
+    ``serial`` (for one thread) scatters the pairs in a single pass;
+    otherwise pair terms are computed in parallel into ``pair_work`` (with
+    ``touching``) and summed per particle. Both give bit-identical results.
 
     ``spheroid`` and ``capped`` are compiled as literals: one machine-code
     variant per combination, with the other branches removed."""
     spheroid, capped = literally(spheroid), literally(capped)
     if spheroid:
         symmetry_axes(quat, axis)
+    if serial:
+        return scatter_pair_forces(first, partner, pos, vel, omega, axis, semi_major,
+                                   semi_minor, pair_lam, box_length, offset, gammadot,
+                                   k_e, k_d, mu, tolerance, spheroid, capped, force,
+                                   torque)
     iterations = pair_forces(first, partner, pos, vel, omega, axis, semi_major,
                              semi_minor, pair_lam, box_length, offset, gammadot, k_e,
-                             k_d, mu, tolerance, spheroid, capped, pair_work[0],
+                             k_d, mu, tolerance, spheroid, capped, touching, pair_work[0],
                              pair_work[1], pair_work[2])
-    sum_pair_forces(row_start, col_start, col_pair, pair_work[0], pair_work[1],
+    sum_pair_forces(row_start, col_start, col_pair, touching, pair_work[0], pair_work[1],
                     pair_work[2], force, torque)
     return iterations
 
@@ -256,9 +265,9 @@ BODY_RATE_COLUMNS = 13
 @nb.njit(cache=True)
 def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
             inertia_transverse, semi_major, semi_minor, row_start, partner, first,
-            col_start, col_pair, pair_lam, pair_work, particle_work, body_rates,
-            build_pos, strain_since_build, skin, rebuild_margin, box_length, offset,
-            gammadot, k_e, k_d, mu, tolerance, spheroid, capped, heun):
+            col_start, col_pair, pair_lam, touching, pair_work, particle_work,
+            body_rates, build_pos, strain_since_build, skin, rebuild_margin, box_length,
+            offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, heun, serial):
     """Advance up to ``max_steps`` steps; stop early once the neighbour list
     must be rebuilt.
 
@@ -271,7 +280,8 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
     solver_iterations)``.
 
     ``spheroid``, ``capped`` and ``heun`` are compiled as literals, so a
-    scene runs a kernel that contains only the effects it calls for.
+    scene runs a kernel that contains only the effects it calls for;
+    ``serial`` picks the one-thread force path (``evaluate_forces``).
     """
     spheroid, capped, heun = literally(spheroid), literally(capped), literally(heun)
     axis = particle_work[0]
@@ -288,17 +298,19 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
         if heun:
             iterations += evaluate_forces(pos, vel, omega, quat, axis, semi_major,
                                           semi_minor, row_start, partner, first,
-                                          col_start, col_pair, pair_lam, pair_work,
-                                          box_length, offset, gammadot, k_e, k_d, mu,
-                                          tolerance, spheroid, capped, force, torque)
+                                          col_start, col_pair, pair_lam, touching,
+                                          pair_work, box_length, offset, gammadot, k_e,
+                                          k_d, mu, tolerance, spheroid, capped, serial,
+                                          force, torque)
             _heun_predict(dt, pos, vel, omega, quat, force, torque, mass,
                           inertia_axial, inertia_transverse, spheroid, pos_p, vel_p,
                           omega_p, quat_p, body_rates)
             iterations += evaluate_forces(pos_p, vel_p, omega_p, quat_p, axis,
                                           semi_major, semi_minor, row_start, partner,
                                           first, col_start, col_pair, pair_lam,
-                                          pair_work, box_length, offset_next, gammadot,
-                                          k_e, k_d, mu, tolerance, spheroid, capped,
+                                          touching, pair_work, box_length,
+                                          offset_next, gammadot, k_e, k_d, mu,
+                                          tolerance, spheroid, capped, serial,
                                           force_p, torque_p)
             _heun_correct(dt, pos, vel, omega, quat, force, torque, force_p, torque_p,
                           mass, inertia_axial, inertia_transverse, spheroid, vel_p,
@@ -309,10 +321,10 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
                                omega_p, body_rates)
             iterations += evaluate_forces(pos, vel_p, omega_p, quat, axis, semi_major,
                                           semi_minor, row_start, partner, first,
-                                          col_start, col_pair, pair_lam, pair_work,
-                                          box_length, offset_next, gammadot, k_e, k_d,
-                                          mu, tolerance, spheroid, capped, force,
-                                          torque)
+                                          col_start, col_pair, pair_lam, touching,
+                                          pair_work, box_length, offset_next, gammadot,
+                                          k_e, k_d, mu, tolerance, spheroid, capped,
+                                          serial, force, torque)
             _verlet_second_half(dt, vel, omega, quat, force, torque, mass,
                                 inertia_axial, inertia_transverse, spheroid,
                                 body_rates)

@@ -14,6 +14,7 @@ included), and ``System(scene, state)`` restores it.
 """
 import math
 
+import numba
 import numpy as np
 
 from . import integrate, neighbours, specialise
@@ -129,16 +130,16 @@ class System:
         while remaining > 0:
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 specialise.call(
-                    integrate.advance, remaining, scene.dt, self.pos, self.vel, self.omega, self.quat,
-                    self.force, self.torque, p.mass, p.inertia_axial,
+                    integrate.advance, remaining, scene.dt, self.pos, self.vel,
+                    self.omega, self.quat, self.force, self.torque, p.mass, p.inertia_axial,
                     p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
                     self.partner, self._first, self._col_start, self._col_pair,
-                    self.pair_lam, self._pair_work, self._particle_work,
+                    self.pair_lam, self._touching, self._pair_work, self._particle_work,
                     self._body_rates, self.build_pos, self.strain_since_build,
                     scene.skin, REBUILD_MARGIN_FRACTION * scene.skin, self.box_length,
                     self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
                     scene.contact_tolerance, not scene.is_sphere, scene.capped,
-                    scene.integrator == "heun")
+                    scene.integrator == "heun", numba.get_num_threads() == 1)
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
             self.step += done
@@ -203,6 +204,8 @@ class System:
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
             self.row_start, self.partner, self.scene.N)
+        # Scratch of the multi-threaded force path (see integrate.evaluate_forces).
+        self._touching = np.zeros(self.partner.shape[0], dtype=np.bool_)
         self._pair_work = np.zeros((3, self.partner.shape[0], 3))
 
     def evaluate_forces(self):
@@ -210,12 +213,12 @@ class System:
         scene = self.scene
         p = self.particles
         self.solver_iterations += specialise.call(
-            integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat, self._particle_work[0],
-            p.semi_major, p.semi_minor, self.row_start, self.partner, self._first,
-            self._col_start, self._col_pair, self.pair_lam, self._pair_work,
-            self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d,
+            integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat,
+            self._particle_work[0], p.semi_major, p.semi_minor, self.row_start,
+            self.partner, self._first, self._col_start, self._col_pair, self.pair_lam,
+            self._touching, self._pair_work, self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d,
             scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped,
-            self.force, self.torque)
+            numba.get_num_threads() == 1, self.force, self.torque)
         return self.force, self.torque
 
     # -- readouts ----------------------------------------------------------------

@@ -459,3 +459,23 @@ def test_contact_properties(ui, uj, direction, alpha_i, alpha_j, d_i, d_j, targe
     check_homogeneity_and_rotation(pair, 10.0 ** log_scale,
                                    Rotation.from_rotvec(np.pi * np.array(rotation)))
     check_envelope_and_contact_point(pair)
+
+
+def test_early_exit_only_for_pairs_that_do_not_overlap(pairs):
+    """With ``reject_at = 1`` (as the force kernels call it) a pair in
+    contact gets the same geometry as the full solve, to the solver
+    tolerance; a pair out of contact may stop early, but then reports a
+    ``delta`` that is a lower bound of the true one and still ``>= 1``."""
+    seen_early_exit = 0
+    for pair in pairs:
+        exact = np.array(solve(pair))
+        screened = np.array(spheroid_contact(
+            *pair["r"], *pair["ui"], *pair["uj"], pair["ai"], pair["bi"], pair["aj"],
+            pair["bj"], 0.5, TOLERANCE, 1.0))
+        if pair["delta_ref"] < 1.0:
+            assert screened[0] < 1.0
+            assert np.allclose(screened[:8], exact[:8], rtol=1e-9, atol=1e-12)
+        else:
+            assert 1.0 <= screened[0] <= pair["delta_ref"] * (1 + DELTA_RTOL)
+            seen_early_exit += screened[8] < exact[8]
+    assert seen_early_exit > 0

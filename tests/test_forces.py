@@ -122,8 +122,8 @@ class Pair:
         iterations = pair_forces(
             first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
             np.array([self.ai, self.aj]), np.array([self.bi, self.bj]), pair_lam, box,
-            offset, gammadot, K_E, k_d, mu, TOLERANCE, self.spheroid, capped, force,
-            torque_i, torque_j)
+            offset, gammadot, K_E, k_d, mu, TOLERANCE, self.spheroid, capped,
+            np.zeros(1, dtype=np.bool_), force, torque_i, torque_j)
         return force[0], torque_i[0], torque_j[0], pair_lam[0], iterations
 
     def contact_velocity(self, image_shift=np.zeros(3)):
@@ -210,10 +210,11 @@ def cluster(rng, count, alpha):
 def run_cluster(c, first, partner, mu=math.inf, capped=False):
     n = first.shape[0]
     force, torque_i, torque_j = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    touching = np.zeros(n, dtype=np.bool_)
     pair_forces(first, partner, c["pos"], c["vel"], c["omega"], c["axis"], c["a"], c["b"],
                 np.full(n, 0.5), BOX, 0.0, 0.0, K_E, K_D, mu, TOLERANCE, True, capped,
-                force, torque_i, torque_j)
-    return force, torque_i, torque_j
+                touching, force, torque_i, torque_j)
+    return force, torque_i, torque_j, touching
 
 
 @pytest.mark.parametrize("capped", [False, True])
@@ -227,9 +228,9 @@ def test_pair_balance(capped):
     rng = np.random.default_rng(300)
     c = cluster(rng, 8, 2.0)
     mu = 0.3 if capped else math.inf
-    force, torque_i, torque_j = run_cluster(c, c["first"], c["partner"], mu, capped)
+    force, torque_i, torque_j, touching = run_cluster(c, c["first"], c["partner"], mu,
+                                                      capped)
     back = run_cluster(c, c["partner"], c["first"], mu, capped)
-    touching = 0
     for k, (i, j) in enumerate(zip(c["first"], c["partner"])):
         f = force[k]
         scale = np.linalg.norm(f) * BOX
@@ -238,8 +239,8 @@ def test_pair_balance(capped):
         assert np.allclose(back[0][k], -f, rtol=0, atol=1e-12 * np.linalg.norm(f))
         assert np.allclose(back[1][k], torque_j[k], rtol=0, atol=1e-12 * scale)
         assert np.allclose(back[2][k], torque_i[k], rtol=0, atol=1e-12 * scale)
-        touching += np.linalg.norm(f) > 0.0
-    assert touching >= 5  # the cluster is dense enough to test something
+        assert touching[k] == (np.linalg.norm(f) > 0.0) == back[3][k]
+    assert touching.sum() >= 5  # the cluster is dense enough to test something
 
     count = c["pos"].shape[0]
     row_start = np.searchsorted(c["first"], np.arange(count + 1))
@@ -247,8 +248,8 @@ def test_pair_balance(capped):
     col_start = np.concatenate([[0], np.cumsum([np.sum(c["partner"] == i) for i in range(count)])])
     total_force, total_torque = np.zeros((count, 3)), np.zeros((count, 3))
     sum_pair_forces(row_start.astype(np.int64), col_start.astype(np.int64),
-                    col_pair.astype(np.int64), force, torque_i, torque_j, total_force,
-                    total_torque)
+                    col_pair.astype(np.int64), touching, force, torque_i, torque_j,
+                    total_force, total_torque)
     big = np.abs(force).max()
     assert np.allclose(total_force.sum(axis=0), 0.0, rtol=0, atol=1e-13 * big * count)
     net = total_torque.sum(axis=0) + np.cross(c["pos"], total_force).sum(axis=0)
