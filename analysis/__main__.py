@@ -23,12 +23,15 @@ def _aggregate(args):
 
 
 def _extrapolate(args):
-    import xarray as xr
-
     from .fits import fit_dataset
 
-    with xr.open_dataset(args.runs, engine="netcdf4") as ds:
-        grid = aggregation.to_grid(ds.load())
+    ds = aggregation.open_dataset(args.runs, "extrapolate: runs file")
+    missing = [key for key in aggregation.SCENE_COORDINATES if key not in ds.variables]
+    if "run" not in ds.dims or missing:
+        raise ValueError(f"extrapolate: {args.runs} is not an aggregate of runs (no "
+                         f"'run' dimension or no {', '.join(missing)}): make it with "
+                         f"python -m analysis aggregate")
+    grid = aggregation.to_grid(ds)
     names = [name for name in EXTRAPOLATED if name in grid and f"{name}_err" in grid]
     fits = fit_dataset(grid, dim="gammadot", variables=names)
     fits.attrs["title"] = "shearjam: fits Q = Q0 + a gammadot^b at fixed alpha, phi, mu, N"
@@ -45,8 +48,15 @@ def _phi_j(args):
 
     from .jamming import jamming_dataset
 
-    configured = {float(k): v for k, v in json.loads(args.configured_json).items()}
-    alpha = float(args.alpha)
+    try:
+        configured = {float(k): float(v) for k, v in json.loads(args.configured_json).items()}
+    except (ValueError, TypeError, AttributeError) as error:
+        raise ValueError(f"phi-j: --configured-json {args.configured_json!r} is not a JSON "
+                         f"object of numbers keyed by alpha ({error})") from None
+    try:
+        alpha = float(args.alpha)
+    except ValueError:
+        raise ValueError(f"phi-j: --alpha {args.alpha!r} is not a number") from None
     if any(abs(alpha - k) < 1e-9 for k in configured):
         value = next(v for k, v in configured.items() if abs(alpha - k) < 1e-9)
         result = xr.Dataset(
@@ -77,8 +87,11 @@ def _merge_phi_j(args):
 
     parts = []
     for path in args.parts:
-        with xr.open_dataset(path, engine="netcdf4") as part:
-            parts.append(part.load())
+        part = aggregation.open_dataset(path, "merge-phi-j: phi_J file")
+        if "phi_J" not in part or "alpha" not in part.dims:
+            raise ValueError(f"merge-phi-j: {path} is not a phi_J file (no phi_J along "
+                             f"alpha): make it with python -m analysis phi-j")
+        parts.append(part)
     merged = xr.concat(parts, dim="alpha").sortby("alpha")
     merged.attrs["title"] = "shearjam: jamming densities phi_J(alpha)"
     aggregation.write(merged, args.out)

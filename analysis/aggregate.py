@@ -28,17 +28,26 @@ class AggregationError(ValueError):
     """A run file is missing or unreadable (one-line message naming it)."""
 
 
-def _open(path):
+def open_dataset(path, what="aggregate: run file"):
+    """A netCDF file, loaded and closed; ``AggregationError`` (one line,
+    naming ``what`` and the file) if it is missing or unreadable."""
     import xarray as xr
 
     path = Path(path)
+    if path.is_dir():
+        raise AggregationError(f"{what} {path} is a folder, not a netCDF file")
     if not path.is_file():
-        raise AggregationError(f"aggregate: run file {path} is missing")
+        raise AggregationError(f"{what} {path} is missing")
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
             return ds.load()
     except Exception as error:  # netCDF4 raises several kinds
-        raise AggregationError(f"aggregate: cannot read {path}: {error}") from None
+        message = " ".join(str(error).split()) or type(error).__name__
+        raise AggregationError(f"{what} {path} cannot be read: {message}") from None
+
+
+def _open(path):
+    return open_dataset(path)
 
 
 def summary_names(ds):
@@ -107,9 +116,18 @@ def write(ds, path):
     import os
 
     path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise AggregationError(f"cannot write {path}: folder {folder} does not exist")
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    ds.to_netcdf(tmp, engine="netcdf4")
-    os.replace(tmp, path)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    except OSError as error:
+        raise AggregationError(f"cannot write {path}: {error.strerror or error}") from None
+    finally:
+        if tmp.exists():  # a failed write leaves no partial file behind
+            tmp.unlink()
 
 
 def to_grid(ds):

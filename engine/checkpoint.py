@@ -147,6 +147,11 @@ def load(path):
     The scene, specification and code version are checked by ``check``.
     """
     path = Path(path)
+    magic = _magic(path) if path.is_file() else b""
+    if magic and magic != b"PK\x03\x04":
+        # e.g. a netCDF or .npy file given as the checkpoint: say so, not "pickled data"
+        raise CheckpointError(f"checkpoint {path} is not a checkpoint (not an .npz "
+                              f"archive); {RESTART_HINT}")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
@@ -181,6 +186,15 @@ def load(path):
         elif group == "series":
             series[key] = value
     return state, series, meta
+
+
+def _magic(path):
+    """The first four bytes of a file (a zip archive starts with ``PK\\3\\4``)."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(4)
+    except OSError:
+        return b""
 
 
 def _one_line(error):

@@ -228,10 +228,19 @@ def initial_from_file(scene, path):
         if not same:
             raise RunError(f"--init-from {path}: its {name} = {theirs} differs from "
                            f"this scene's {name} = {ours} (N, alpha and phi must match)")
-    if state["pos"].shape != (scene.N, 3):
-        raise RunError(f"--init-from {path}: final_pos has shape {state['pos'].shape}, "
-                       f"expected {(scene.N, 3)}")
-    old_rate = float(attrs.get("gammadot", scene.gammadot))
+    expected = {"pos": (scene.N, 3), "vel": (scene.N, 3), "omega": (scene.N, 3),
+                "quat": (scene.N, 4)}
+    for name, shape in expected.items():
+        if state[name].shape != shape:
+            raise RunError(f"--init-from {path}: final_{name} has shape "
+                           f"{state[name].shape}, expected {shape}")
+    try:
+        old_rate = float(attrs.get("gammadot", scene.gammadot))
+    except (TypeError, ValueError):
+        old_rate = math.nan
+    if not (0.0 <= old_rate < math.inf):
+        raise RunError(f"--init-from {path}: its gammadot = {attrs.get('gammadot')!r} "
+                       f"is not a shear rate")
     scale = scene.gammadot / old_rate if old_rate > 0 else 1.0
     vel = state["vel"]
     omega = state["omega"]

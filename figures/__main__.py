@@ -2,6 +2,7 @@
 --pdf OUT.pdf --png OUT.png``: draw one figure from its datasets."""
 import argparse
 import importlib
+import os
 import sys
 
 from .common import load, save
@@ -26,7 +27,16 @@ def main(argv=None):
     except (OSError, ValueError) as error:
         print(f"error: cannot read the datasets of {args.figure}: {error}", file=sys.stderr)
         return 2
-    save(module.draw(data), args.pdf, args.png)
+    try:
+        figure = module.draw(data)
+    except KeyError as error:
+        # datasets of another kind (not made for this figure): one line, no traceback
+        if os.environ.get("SHEARJAM_TRACEBACK"):
+            raise
+        print(f"error: cannot draw {args.figure} from {args.runs}: the datasets lack "
+              f"{error} (are they this figure's datasets?)", file=sys.stderr)
+        return 2
+    save(figure, args.pdf, args.png)
     print(f"wrote {args.pdf} and {args.png}")
     return 0
 

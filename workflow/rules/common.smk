@@ -11,15 +11,44 @@ import sys
 
 from snakemake.utils import validate
 
-validate(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
+CONFIG_SCHEMA = os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml")
+
+
+def _config_error(message):
+    """Stop the workflow with one line on stderr (no traceback)."""
+    print(f"error: config: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def _check_config(config):
+    """Refuse a configuration that breaks the schema with one line naming the
+    offending key, the problem and the configuration files (Snakemake's own
+    message is a multi-line dump of the schema)."""
+    import jsonschema
+    import yaml
+
+    with open(CONFIG_SCHEMA) as handle:
+        schema = yaml.safe_load(handle)
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(config),
+                    key=lambda error: [str(p) for p in error.absolute_path])
+    if errors:
+        error = errors[0]
+        where = ".".join(str(p) for p in error.absolute_path) or "top level"
+        files = ", ".join(str(f) for f in getattr(workflow, "configfiles", [])) or "config.yaml"
+        _config_error(f"{where}: {' '.join(error.message.split())} (in {files}, checked "
+                      f"against workflow/schemas/config.schema.yaml)")
+
+
+_check_config(config)
+validate(config, CONFIG_SCHEMA)   # also fills in the schema's defaults
 
 SCALE = config["scale"]
 if SCALE not in config["scales"]:
-    raise ValueError(f"config: scale '{SCALE}' is not one of {sorted(config['scales'])}")
+    _config_error(f"scale '{SCALE}' is not one of {sorted(config['scales'])}")
 S = config["scales"][SCALE]
 for needed in (1.0, 1.02):
     if needed not in S["alphas"]:
-        raise ValueError(f"config: scales.{SCALE}.alphas must contain {needed}")
+        _config_error(f"scales.{SCALE}.alphas must contain {needed}")
 
 RATES = sorted(S["gammadots"])
 
