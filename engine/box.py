@@ -21,13 +21,16 @@ def minimum_image(xi, yi, zi, xj, yj, zj, box_length, offset):
     positions far outside the box). Its velocity is that of ``j`` minus
     ``image_y * gammadot * L`` along ``x``.
     """
+    # A multiplication by 1/L instead of three divisions: this runs for every
+    # listed pair at every force evaluation (1/L is hoisted out of the loop).
+    inv_box = 1.0 / box_length
     ry = yj - yi
-    image_y = np.floor(ry / box_length + 0.5)
+    image_y = np.floor(ry * inv_box + 0.5)
     ry -= image_y * box_length
     rx = xj - xi - image_y * offset
-    rx -= box_length * np.floor(rx / box_length + 0.5)
+    rx -= box_length * np.floor(rx * inv_box + 0.5)
     rz = zj - zi
-    rz -= box_length * np.floor(rz / box_length + 0.5)
+    rz -= box_length * np.floor(rz * inv_box + 0.5)
     return rx, ry, rz, image_y
 
 

@@ -52,12 +52,12 @@ def sphere_contact(rx, ry, rz, radius_i, radius_j):
     ``arm`` is the contact point relative to the centre of ``i``. Coincident
     centres give ``delta = 0`` and a zero gradient (finite, no NaN).
     """
-    sigma = radius_i + radius_j
+    inv_sigma = 1.0 / (radius_i + radius_j)
     dist = np.sqrt(rx * rx + ry * ry + rz * rz)
-    delta = dist / sigma
-    fraction_i = radius_i / sigma
+    delta = dist * inv_sigma
+    fraction_i = radius_i * inv_sigma
     if dist > 0.0:
-        inv = 1.0 / (dist * sigma)
+        inv = inv_sigma / dist
         return (delta, rx * inv, ry * inv, rz * inv,
                 fraction_i * rx, fraction_i * ry, fraction_i * rz)
     return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -80,10 +80,14 @@ def _solve_shape_system(vx, vy, vz, uix, uiy, uiz, ujx, ujy, ujz,
     m22 = iso + aniso_j
     rhs1 = aniso_i * vi
     rhs2 = aniso_j * vj
+    # One division for both 1/iso and 1/det (they sit on the solve's
+    # critical path, which Newton's iterations repeat).
     det = m11 * m22 - m12 * m21
-    c1 = (m22 * rhs1 - m12 * rhs2) / det
-    c2 = (m11 * rhs2 - m21 * rhs1) / det
-    inv_iso = 1.0 / iso
+    inv_both = 1.0 / (det * iso)
+    inv_det = iso * inv_both
+    inv_iso = det * inv_both
+    c1 = (m22 * rhs1 - m12 * rhs2) * inv_det
+    c2 = (m11 * rhs2 - m21 * rhs1) * inv_det
     return ((vx - c1 * uix - c2 * ujx) * inv_iso,
             (vy - c1 * uiy - c2 * ujy) * inv_iso,
             (vz - c1 * uiz - c2 * ujz) * inv_iso)
