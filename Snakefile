@@ -3,6 +3,8 @@
 #   snakemake --cores 2                          # all figures, default (quick) scale
 #   snakemake --cores 2 fig4                     # one figure and only its runs
 #   snakemake --cores 2 --config scale=smoke     # tiny runs, whole DAG
+#   snakemake --cores 2 cost                     # the cost-accuracy study
+#   snakemake --cores 1 estimate --config scale=paper   # CPU hours, nothing run
 #
 # Rules live in workflow/rules/; the code they call is the installed package
 # (engine/, analysis/, figures/).
@@ -17,6 +19,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/cost.smk"
 
 
 rule all:
@@ -27,3 +30,4 @@ rule all:
         f"results/{SCALE}/runs.nc",
         f"results/{SCALE}/extrapolations.nc",
         f"results/{SCALE}/phi_J.nc",
+        rules.cost.input,

@@ -7,6 +7,11 @@
 
 scale: quick
 
+# Measured engine speed (particle-steps per CPU second) behind every run-time
+# estimate: `snakemake estimate` and the cluster runtimes. README, "Cost
+# before running", says how to re-measure it.
+engine_speed: workflow/engine_speed.yaml
+
 scales:
   # The whole DAG with tiny runs, for the test suite (a few minutes on 2 cores).
   smoke:
@@ -29,6 +34,19 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652, "1.5": 0.66}
     mu_capped: 0.1
     chain_init: true
+    # The cost-accuracy study (`snakemake cost`), tiny: seconds, for the tests.
+    cost:
+      alpha: 1.02
+      gammadot: 5.0e-2
+      warmup_strain: 0.02
+      sample_interval: 0.004
+      reference: {dt: 0.05, integrator: heun, contact_tolerance: 1.0e-12, strain: 0.16,
+                  N: 128}
+      vary:
+        dt: [0.05, 0.1, 0.2, 0.4]
+        contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        strain: [0.02, 0.04, 0.08, 0.16]
+        N: [64, 128, 256]
 
   # The default: every figure from real data at reduced N and shear rates.
   quick:
@@ -49,6 +67,19 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
+    # The cost-accuracy study (`snakemake cost`): a few CPU minutes.
+    cost:
+      alpha: 1.02
+      gammadot: 1.0e-2
+      warmup_strain: 0.5
+      sample_interval: 0.01
+      reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
+                  N: 256}
+      vary:
+        dt: [0.025, 0.05, 0.1, 0.2, 0.3]
+        contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        strain: [0.25, 0.5, 1.0, 2.0]
+        N: [128, 256, 512]
 
   # The full study of FIGURES.md, for a cluster.
   paper:
@@ -71,3 +102,16 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
+    # The cost-accuracy study (`snakemake cost`) of the issue: N = 1024 at phi_J(1.02).
+    cost:
+      alpha: 1.02
+      gammadot: 1.0e-4
+      warmup_strain: 0.5
+      sample_interval: 0.01
+      reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
+                  N: 1024}
+      vary:
+        dt: [0.025, 0.05, 0.1, 0.2, 0.3]
+        contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        strain: [0.25, 0.5, 1.0, 2.0]
+        N: [256, 1024, 4096]

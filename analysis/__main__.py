@@ -4,6 +4,10 @@
     python -m analysis extrapolate RUNS.nc OUT.nc
     python -m analysis phi-j --alpha A [--configured-json J] --out OUT.nc RUN.nc ...
     python -m analysis merge-phi-j OUT.nc PHI_J.nc ...
+    python -m analysis cost-table --plan JSON --reference REF.nc --standard-strain S \
+        [--current JSON] --csv OUT.csv [--summary OUT.md]
+    python -m analysis record-unstable --log RUN.log --out RUN.nc
+    python -m analysis engine-speed BENCH.jsonl --command C --machine M --out SPEED.yaml
 
 Each prints a one-line error and exits 2 on bad input.
 """
@@ -85,6 +89,49 @@ def _merge_phi_j(args):
     print(f"merged {len(parts)} phi_J values into {args.out}")
 
 
+def _cost_table(args):
+    import json
+
+    from . import cost
+
+    plan = json.loads(args.plan)
+    table = cost.cost_table(plan, args.reference, args.standard_strain)
+    current = json.loads(args.current) if args.current else None
+    recommendation = cost.recommend(table, current)
+    table.to_csv(args.csv, index=False)
+    summary = cost.summary_markdown(table, recommendation)
+    if args.summary:
+        with open(args.summary, "w") as handle:
+            handle.write(summary)
+    print(summary)
+    print(f"wrote {args.csv}")
+
+
+def _record_unstable(args):
+    from . import cost
+
+    message = cost.record_unstable(args.log, args.out)
+    print(f"recorded unstable run in {args.out}: {message}")
+
+
+def _engine_speed(args):
+    import yaml
+
+    from . import cost
+
+    with open(args.bench) as handle:
+        document = cost.speed_document(handle, args.command, args.machine)
+    header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
+              "# Used by the run-time estimates (workflow/rules/common.smk) and by\n"
+              "# `snakemake estimate`. Regenerate (README, 'Cost before running'):\n"
+              "#   python -m analysis engine-speed BENCH.jsonl --command ... "
+              "--machine ... --out THIS\n")
+    text = header + yaml.safe_dump(document, sort_keys=False, width=100)
+    with open(args.out, "w") as handle:
+        handle.write(text)
+    print(f"wrote {len(document['speeds'])} speeds into {args.out}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -107,6 +154,28 @@ def main(argv=None):
     p.add_argument("out")
     p.add_argument("parts", nargs="+")
     p.set_defaults(handler=_merge_phi_j)
+    p = sub.add_parser("cost-table", help="the cost-accuracy study's table and summary")
+    p.add_argument("--plan", required=True,
+                   help="JSON list of {series, value, path, settings}")
+    p.add_argument("--reference", required=True, help="the reference run file")
+    p.add_argument("--standard-strain", type=float, required=True,
+                   help="production strain of the scale's standard runs")
+    p.add_argument("--current", default=None,
+                   help="JSON of the scale's dt, integrator, contact_tolerance")
+    p.add_argument("--csv", required=True)
+    p.add_argument("--summary", default=None, help="markdown summary file")
+    p.set_defaults(handler=_cost_table)
+    p = sub.add_parser("record-unstable",
+                       help="mark a run that the engine stopped as unstable (exit 3)")
+    p.add_argument("--log", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(handler=_record_unstable)
+    p = sub.add_parser("engine-speed", help="speed table (YAML) from engine bench output")
+    p.add_argument("bench", help="JSON lines of python -m engine bench")
+    p.add_argument("--command", required=True, help="the bench command that was run")
+    p.add_argument("--machine", required=True, help="where it ran (CPU, threads)")
+    p.add_argument("--out", required=True)
+    p.set_defaults(handler=_engine_speed)
     args = parser.parse_args(argv)
     try:
         args.handler(args)

@@ -4,7 +4,8 @@ Every bad input ends in a one-line message on stderr and exit status 2,
 never a traceback. ``run`` exits with 0 when the run is complete, 75
 (EX_TEMPFAIL, "resume me") when it stopped early for ``--max-wall-time`` or
 SIGTERM and left a checkpoint (run the same command again to resume), 130
-after SIGINT (also with a checkpoint), and 1 on an unexpected internal error
+after SIGINT (also with a checkpoint), 3 when the run stopped with a numerical
+instability (the time step is too large), and 1 on an unexpected internal error
 (one line; set ``SHEARJAM_TRACEBACK=1`` for the traceback).
 """
 import argparse
@@ -85,7 +86,7 @@ def _integer(text):
 
 def _add_run(subparsers):
     from .measure import GROUPS
-    from .run import EXIT_RESUME, RunSpec
+    from .run import EXIT_RESUME, EXIT_UNSTABLE, RunSpec
 
     spec = RunSpec()
     p = subparsers.add_parser(
@@ -100,7 +101,8 @@ def _add_run(subparsers):
                     "every --checkpoint-every seconds; running the same command again "
                     "resumes from it.",
         epilog=f"exit status: 0 complete; 2 bad input, unreadable file or refused "
-               f"checkpoint; {EXIT_RESUME} stopped early by --max-wall-time or SIGTERM "
+               f"checkpoint; {EXIT_UNSTABLE} numerical instability (dt too large); "
+               f"{EXIT_RESUME} stopped early by --max-wall-time or SIGTERM "
                f"with a checkpoint (run the same command again to resume); 130 "
                f"interrupted (SIGINT, checkpoint written); 1 internal error.")
     scene = p.add_argument_group("scene (physics)")
@@ -260,16 +262,19 @@ def build_parser():
 def main(argv=None):
     from .checkpoint import CheckpointError
     from .output import OutputError
-    from .run import RunError
+    from .run import EXIT_UNSTABLE, RunError
     from .system import InstabilityError
 
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
-    except (SceneError, RunError, CheckpointError, OutputError, InstabilityError) as error:
+    except (SceneError, RunError, CheckpointError, OutputError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except InstabilityError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_UNSTABLE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -52,8 +52,10 @@ the time series, the final configuration, and as global attributes every
 scene parameter, the run specification, the schedule, ``code_version``,
 ``numba_version``, ``wall_time`` (seconds, all sessions), ``steps``,
 ``particle_steps_per_second`` (``N`` times steps over the time spent
-stepping and sampling), ``start_strain``, ``end_strain``, ``resumed`` and
-``resumes``.
+stepping and sampling), ``cpu_time`` (process CPU seconds of the whole run,
+all threads and sessions) and ``stepping_cpu_time`` (CPU seconds spent
+stepping: the cost of the time steps alone, without preparation and
+sampling), ``start_strain``, ``end_strain``, ``resumed`` and ``resumes``.
 
 Tests: ``tests/test_run.py`` (output contents and round trip, split run
 equals continuous run bit for bit, refused checkpoints, power balance) and
@@ -85,6 +87,8 @@ EXIT_RESUME = 75
 EXIT_USAGE = 2
 #: Exit status after SIGINT (a checkpoint was written).
 EXIT_INTERRUPTED = 130
+#: Exit status: the run stopped with a numerical instability (dt too large).
+EXIT_UNSTABLE = 3
 
 #: Wall time a chunk of steps aims at (progress, wall-time checks).
 CHUNK_SECONDS = 0.5
@@ -339,6 +343,7 @@ def _lock(out):
 def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, progress,
              log, stop, stop_after_steps, threads, initial_state):
     session_start = time.perf_counter()
+    session_cpu_start = time.process_time()
     if not isinstance(scene, Scene):
         raise TypeError("execute needs a Scene")
     if not isinstance(spec, RunSpec):
@@ -386,7 +391,8 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     strains = []
     step = 0
     previous = {"wall_time": 0.0, "stepping_time": 0.0, "sampling_time": 0.0,
-                "preparation_time": 0.0, "resumes": 0}
+                "preparation_time": 0.0, "resumes": 0, "cpu_time": 0.0,
+                "stepping_cpu_time": 0.0}
     system = None
     if checkpoint.exists() and not restart:
         state, saved, meta = ckpt.load(checkpoint)
@@ -398,7 +404,8 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
             for name in names:
                 series[name] = list(np.asarray(saved[name], dtype=np.float64))
             for key in previous:
-                previous[key] = meta["counters"][key]
+                previous[key] = meta["counters"][key] if "cpu_time" not in key \
+                    else meta["counters"].get(key, math.nan)
         except (KeyError, ValueError, TypeError) as error:
             raise ckpt.CheckpointError(
                 f"checkpoint {checkpoint} is corrupt (content: "
@@ -429,6 +436,7 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     counters = dict(previous)
     counters["preparation_time"] += preparation_time
     stepping_time = 0.0
+    stepping_cpu_time = 0.0
     sampling_time = 0.0
     last_checkpoint = time.perf_counter()
     longest_chunk = 0.0
@@ -444,6 +452,8 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         now_counters["stepping_time"] += stepping_time
         now_counters["sampling_time"] += sampling_time
         now_counters["wall_time"] += begin - session_start
+        now_counters["stepping_cpu_time"] += stepping_cpu_time
+        now_counters["cpu_time"] += time.process_time() - session_cpu_start
         meta = {"identity": identity, "scene": scene_dict, "spec": spec_dict,
                 "init": init_dict, "provenance": provenance,
                 "code_version": ckpt.code_version(), "source_hash": ckpt.source_hash(),
@@ -477,8 +487,10 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
                 reason = f"max_wall_time = {max_wall_time:g} s"
                 break
         begin = time.perf_counter()
+        begin_cpu = time.process_time()
         system.advance_steps(target - step)
         chunk_time = time.perf_counter() - begin
+        stepping_cpu_time += time.process_time() - begin_cpu
         stepping_time += chunk_time
         longest_chunk = max(longest_chunk, chunk_time)
         session_steps += target - step
@@ -508,6 +520,7 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     if status == "stopped":
         save_checkpoint()
     counters["stepping_time"] += stepping_time
+    counters["stepping_cpu_time"] += stepping_cpu_time
     counters["sampling_time"] += sampling_time
     stacked = _stack(series, strains, names)
     strain_array = stacked.pop("strain")
@@ -519,6 +532,7 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
 
     summary = measure.summarise(stacked, scene, spec.measure)
     counters["wall_time"] += time.perf_counter() - session_start
+    counters["cpu_time"] += time.process_time() - session_cpu_start
     loop_time = counters["stepping_time"] + counters["sampling_time"]
     attrs = _attributes(scene, spec, schedule, counters, provenance, start_strain,
                         system.strain, loop_time)
@@ -599,6 +613,8 @@ def _attributes(scene, spec, schedule, counters, provenance, start_strain, end_s
         "preparation_time": counters["preparation_time"],
         "stepping_time": counters["stepping_time"],
         "sampling_time": counters["sampling_time"],
+        "cpu_time": counters["cpu_time"],
+        "stepping_cpu_time": counters["stepping_cpu_time"],
         "particle_steps_per_second": scene.N * steps / loop_time if loop_time > 0
         else math.nan,
         "resumed": int(counters["resumes"] > 0), "resumes": counters["resumes"],

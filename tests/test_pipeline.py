@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -127,3 +128,56 @@ def test_smoke_figure_through_generic_cluster_executor(tmp_path):
     assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-4000:]
     for ext in ("pdf", "png"):
         assert (tmp_path / "results" / "smoke" / "figures" / f"fig8.{ext}").is_file()
+
+
+@pytest.mark.parametrize("scale", ["smoke", "quick", "paper"])
+def test_dry_run_of_the_cost_study(tmp_path, scale):
+    out = snakemake("cost", "-n", "--cores", "2", "--config", f"scale={scale}",
+                    cwd=tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    counts = {}
+    for line in out.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[1].isdigit():
+            counts[parts[0]] = int(parts[1])
+    # every series (4+ time steps x 2 integrators, 4 tolerances, 4 strains, 3 N)
+    # with the variants equal to the reference run once
+    assert counts.get("cost_run", 0) >= 4 * 2 + 4 + 4 + 3 - 3
+    assert counts.get("cost_table") == 1 and counts.get("cost_figure") == 1
+
+
+def test_estimate_prints_cpu_hours_without_running_anything(tmp_path):
+    out = snakemake("--cores", "1", "estimate", "--config", "scale=paper", cwd=tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    rows = {}
+    for line in out.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 5 and parts[1].isdigit():
+            rows[parts[0]] = (int(parts[1]), float(parts[3]))
+    assert set(FIGURES) | {"cost", "total"} <= set(rows), out.stdout[-3000:]
+    runs, hours = rows.pop("total")
+    assert max(h for _, h in rows.values()) <= hours <= sum(h for _, h in rows.values())
+    assert max(n for n, _ in rows.values()) <= runs <= sum(n for n, _ in rows.values())
+    assert "Assumption: phi_J not yet determined" in out.stdout
+    assert not (tmp_path / "results" / "paper" / "runs").exists()  # nothing ran
+    assert "total" in (tmp_path / "results" / "paper" / "logs" / "estimate.log").read_text()
+
+
+def test_smoke_cost_study_end_to_end(smoke):
+    """The whole study at the smoke scale (part of the default target, under
+    a minute): every series in the table, CPU times and deviations, the
+    figure."""
+    import pandas as pd
+
+    results = smoke
+    table = pd.read_csv(results / "cost.csv")
+    assert {"reference", "standard", "dt-heun", "dt-verlet", "tolerance", "strain",
+            "N"} == set(table["series"])
+    ok = table[table["status"] == "ok"]
+    assert (ok["cpu_per_strain"] > 0).all()
+    for name in ("p", "v_over_w", "W", "frac_T", "frac_X", "frac_R"):
+        assert np.isfinite(ok[f"{name}_dev"]).all()
+    assert set(table["status"]) <= {"ok", "unstable", "estimate"}
+    for ext in ("pdf", "png"):
+        assert (results / "figures" / f"cost.{ext}").stat().st_size > 1000
+    assert "Cheapest within" in (results / "cost-summary.md").read_text()

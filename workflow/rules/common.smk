@@ -7,11 +7,18 @@
 import json
 import math
 import os
+import re
 import sys
+import types
 
 from snakemake.utils import validate
 
 validate(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
+
+# The cost model is pure Python in analysis/ (no numba): importable from the
+# repository even where Snakemake's interpreter did not install the package.
+sys.path.insert(0, workflow.basedir)
+from analysis import cost as cost_model  # noqa: E402
 
 SCALE = config["scale"]
 if SCALE not in config["scales"]:
@@ -123,13 +130,15 @@ def phi_J_runs(alpha):
     return scan + reference_runs
 
 
-def runs_for(figure):
-    """Run files a figure needs (FIGURES.md), within this scale's grid."""
+def runs_for(figure, phi_J=phi_J_of):
+    """Run files a figure needs (FIGURES.md), within this scale's grid.
+    ``phi_J``: the function giving phi_J(alpha) on the run grid (the estimate
+    passes one that needs no simulation)."""
     a_sphere, a_ellipsoid = 1.0, 1.02
     by_phi = lambda alphas, phis, rates, mu=math.inf: [
         run_path(a, p, g, mu) for a in alphas for p in phis for g in rates]
     at_phi_J = lambda alphas, N=None: [
-        run_path(a, phi_J_of(a), g, N=N) for a in alphas for g in RATES]
+        run_path(a, phi_J(a), g, N=N) for a in alphas for g in RATES]
     reference = nearest_rate(1e-5)
     if figure == "fig2":
         return by_phi([a_sphere, a_ellipsoid], S["phis"], spanning_rates())
@@ -189,17 +198,19 @@ def init_from(wildcards):
                             mu=wildcards.mu, N=wildcards.N)]
 
 
-# Measured engine speed (particle-steps per second, one thread, heun) used for
-# run-time estimates; refined by the cost study.
-SPEED_SPHERES = 2.0e6
-SPEED_SPHEROIDS = 5.0e5
+# Measured engine speed (particle-steps per CPU second), one file for every
+# estimate: the runtimes asked of a cluster here and `snakemake estimate`.
+ENGINE_SPEED_FILE = config.get("engine_speed", "workflow/engine_speed.yaml")
+SPEED = cost_model.load_speed(ENGINE_SPEED_FILE if os.path.isabs(ENGINE_SPEED_FILE)
+                              else os.path.join(workflow.basedir, ENGINE_SPEED_FILE))
 
 
 def expected_minutes(wildcards):
-    steps = (S["warmup_strain"] + S["production_strain"]) / (
-        float(wildcards.gammadot) * S["dt"])
-    speed = SPEED_SPHERES if float(wildcards.alpha) == 1.0 else SPEED_SPHEROIDS
-    return max(1, math.ceil(1.5 * steps * int(wildcards.N) / speed / 60 + 1))
+    """Runtime to ask for one run of the grid (analysis.cost: steps times N
+    over the measured speed, with a safety factor)."""
+    return cost_model.expected_minutes(SPEED.run_seconds(
+        float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
+        S["integrator"], S["warmup_strain"], S["production_strain"]))
 
 
 #: Runs expected to take at most this many minutes share one cluster
@@ -207,7 +218,208 @@ def expected_minutes(wildcards):
 SHORT_RUN_MINUTES = 10
 
 
-def short_run_group(wildcards):
+def short_run_group(wildcards, minutes=expected_minutes):
     """Cluster group of a run: short runs are batched, long ones go alone.
     Ignored when running locally."""
-    return "short_runs" if expected_minutes(wildcards) <= SHORT_RUN_MINUTES else None
+    return "short_runs" if minutes(wildcards) <= SHORT_RUN_MINUTES else None
+
+
+def wall_option(wildcards, resources):
+    """--max-wall-time: the run's time limit minus 5 minutes, on clusters."""
+    if not config.get("wall_limit", False):
+        return ""
+    return f"--max-wall-time {max(60, 60 * resources.runtime - 300)}"
+
+
+#: The engine's command line for one run, shared by every simulation rule.
+#: A rule using it has the wildcards alpha, phi, gammadot, mu, N and the params
+#: python, dt, integrator, tolerance, seed, warmup, strain, interval, wall
+#: (wall_option) and init (an --init-from option or "").
+ENGINE_RUN = (
+    "NUMBA_NUM_THREADS={threads} {params.python} -m engine run --quiet"
+    " --alpha {wildcards.alpha} --phi {wildcards.phi} --gammadot {wildcards.gammadot}"
+    " --mu {wildcards.mu} --N {wildcards.N} --dt {params.dt}"
+    " --integrator {params.integrator} --contact-tolerance {params.tolerance}"
+    " --seed {params.seed} --warmup-strain {params.warmup} --strain {params.strain}"
+    " --sample-interval {params.interval} {params.wall}"
+    " {params.init} --out {output} > {log} 2>&1")
+#: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
+#: the engine's message is recorded in a marker file in place of the output.
+RECORD_UNSTABLE = (
+    " || {{ status=$?; [ $status -eq 3 ] && {params.python} -m analysis"
+    " record-unstable --log {log} --out {output} >> {log} 2>&1; }}")
+
+
+# ---- plans: what a target runs, without running anything (the estimate)
+
+def _path_regex(pattern):
+    """A regex matching the paths of ``pattern``, its wildcards as groups."""
+    pieces = re.split(r"\{(\w+)\}", pattern)
+    return re.compile("".join(
+        f"(?P<{piece}>[^/]+)" if k % 2 else re.escape(piece)
+        for k, piece in enumerate(pieces)))
+
+
+_RUN_PATH_RE = _path_regex(RUN_PATH)
+
+
+def run_wildcards(path):
+    """The wildcards of a grid run's canonical path (as the rules see them)."""
+    match = _RUN_PATH_RE.fullmatch(path)
+    if match is None:
+        raise ValueError(f"not a run path: {path}")
+    return types.SimpleNamespace(**match.groupdict())
+
+
+def run_settings(path):
+    """The settings of a grid run from its canonical path (for the estimate)."""
+    w = run_wildcards(path)
+    return {"path": path, "alpha": float(w.alpha), "phi": float(w.phi),
+            "gammadot": float(w.gammadot), "mu": float(w.mu), "N": int(w.N),
+            "dt": S["dt"], "integrator": S["integrator"],
+            "warmup_strain": S["warmup_strain"], "strain": S["production_strain"]}
+
+
+def with_init_chain(paths):
+    """``paths`` and, with chain_init, the higher-rate runs each starts from."""
+    done, todo = set(), list(paths)
+    while todo:
+        path = todo.pop()
+        if path not in done:
+            done.add(path)
+            todo.extend(init_from(run_wildcards(path)))
+    return sorted(done)
+
+
+def estimated_phi_J(alpha):
+    """phi_J(alpha) without running anything: configured, or already
+    determined (its file exists), or else assumed at the middle density of the
+    scan (the cost of a run does not depend on phi in the model)."""
+    value = configured_phi_J(alpha)
+    if value is None and os.path.isfile(phi_J_path(alpha)):
+        import xarray as xr
+
+        with xr.open_dataset(phi_J_path(alpha), engine="netcdf4") as ds:
+            value = float(ds["phi_J_used"].values.reshape(-1)[0])
+    if value is None:
+        value = sorted(S["phi_scan"])[len(S["phi_scan"]) // 2]
+    return round(value, 3)
+
+
+def figure_plan(figure):
+    """Every run a figure's target makes: its own, the phi_J scans behind
+    the phi_J files it reads, and the rate chain below them."""
+    alphas = {float(os.path.basename(p)[len("alpha~"):-len(".nc")])
+              for p in phi_J_inputs(figure)}
+    scans = [path for alpha in sorted(alphas) for path in phi_J_runs(alpha)]
+    paths = with_init_chain(runs_for(figure, phi_J=estimated_phi_J) + scans)
+    return [run_settings(path) for path in paths]
+
+
+# ---- the cost-accuracy study (rules in cost.smk)
+
+C = S["cost"]
+COST_REF = C["reference"]
+COST_PHI = configured_phi_J(C["alpha"])
+if COST_PHI is None:
+    raise ValueError(f"config: scales.{SCALE}.cost.alpha = {C['alpha']} needs a "
+                     f"configured phi_J (scales.{SCALE}.phi_J)")
+COST_SCENE = ("{integrator}/dt~{dt}/tolerance~{tolerance}/strain~{strain}/"
+              "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}")
+COST_RUN_PATH = f"results/{{scale}}/cost/runs/{COST_SCENE}.nc"
+COST_LOG_PATH = f"results/{{scale}}/logs/cost/{COST_SCENE}.log"
+COST_BENCHMARK_PATH = f"results/{{scale}}/benchmarks/cost/{COST_SCENE}.tsv"
+#: A study run: the grid's command line; a run the engine stops as unstable
+#: (exit 3) leaves a marker file instead of failing.
+COST_ENGINE_RUN = f"{ENGINE_RUN}{RECORD_UNSTABLE}"
+
+
+wildcard_constraints:
+    integrator=r"heun|verlet",
+    dt=r"[0-9]+(\.[0-9]+)?",
+    tolerance=r"[0-9]e[-+][0-9]{2}",
+    strain=r"[0-9]+(\.[0-9]+)?",
+
+
+def cost_settings(series=None, value=None):
+    """Settings of a run of the study: the reference, with one changed."""
+    settings = {"dt": float(COST_REF["dt"]), "integrator": COST_REF["integrator"],
+                "contact_tolerance": float(COST_REF["contact_tolerance"]),
+                "strain": float(COST_REF["strain"]), "N": int(COST_REF["N"])}
+    if series in ("dt-heun", "dt-verlet"):
+        settings.update(dt=float(value), integrator=series[len("dt-"):])
+    elif series == "tolerance":
+        settings["contact_tolerance"] = float(value)
+    elif series == "strain":
+        settings["strain"] = float(value)
+    elif series == "N":
+        settings["N"] = int(value)
+    elif series is not None:
+        raise ValueError(f"unknown cost series {series}")
+    return settings
+
+
+def cost_path(settings):
+    return COST_RUN_PATH.format(
+        scale=SCALE, integrator=settings["integrator"], dt=f"{settings['dt']:g}",
+        tolerance=f"{settings['contact_tolerance']:.0e}",
+        strain=f"{settings['strain']:g}", alpha=fmt_alpha(C["alpha"]),
+        phi=fmt_phi(COST_PHI), gammadot=fmt_rate(C["gammadot"]), mu="inf",
+        N=settings["N"])
+
+
+def cost_plan():
+    """Every point of the study: series, value, run path, settings."""
+    vary = C["vary"]
+    points = [(f"dt-{integrator}", dt) for integrator in ("heun", "verlet")
+              for dt in vary["dt"]]
+    points += [("tolerance", tol) for tol in vary["contact_tolerance"]]
+    points += [("strain", strain) for strain in vary["strain"]]
+    points += [("N", N) for N in vary["N"]]
+    plan = []
+    for series, value in points:
+        settings = cost_settings(series, value)
+        plan.append({"series": series, "value": f"{value:g}", "path": cost_path(settings),
+                     "settings": settings})
+    return plan
+
+
+def cost_runs():
+    return unique([cost_path(cost_settings())] + [p["path"] for p in cost_plan()])
+
+
+def cost_run_settings(entry):
+    """A study run in the estimate's terms."""
+    s = entry["settings"]
+    return {"path": entry["path"], "alpha": C["alpha"], "N": s["N"],
+            "gammadot": C["gammadot"], "dt": s["dt"], "integrator": s["integrator"],
+            "warmup_strain": C["warmup_strain"], "strain": s["strain"]}
+
+
+def cost_expected_minutes(wildcards):
+    return cost_model.expected_minutes(SPEED.run_seconds(
+        float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot),
+        float(wildcards.dt), wildcards.integrator, C["warmup_strain"],
+        float(wildcards.strain)))
+
+
+def estimate_text():
+    """Expected CPU hours of every figure, the study and the whole scale."""
+    plan = {figure: figure_plan(figure) for figure in FIGURES}
+    plan["cost"] = [cost_run_settings(p) for p in cost_plan()] + [
+        cost_run_settings({"path": cost_path(cost_settings()),
+                           "settings": cost_settings()})]
+    assumed = [a for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))
+               if configured_phi_J(a) is None and not os.path.isfile(phi_J_path(a))]
+    assumptions = []
+    if assumed:
+        assumptions.append(
+            "phi_J not yet determined for alpha = " + ", ".join(f"{a:g}" for a in assumed)
+            + f": runs at phi_J placed at phi = {estimated_phi_J(assumed[0]):g} (middle "
+            "of phi_scan); a run's cost does not depend on phi in the model, only "
+            "runs shared with the scan may be counted twice")
+    assumptions.append("cost = (warmup + production strain) / (gammadot dt) steps "
+                       "x N / speed(alpha, integrator); preparation and sampling not "
+                       "counted")
+    table = cost_model.estimate(plan, SPEED)
+    return cost_model.format_estimate(table, SCALE, SPEED, assumptions)

@@ -1,4 +1,6 @@
-# One rule runs every simulation: the engine's command line on one scene.
+# One rule runs every simulation of the grid: the engine's command line
+# (ENGINE_RUN, common.smk) on one scene; the cost study's runs (cost.smk) use
+# the same command with their own settings.
 #
 # The checkpoint (<out>.checkpoint.npz, not a declared output) survives a
 # failed or timed-out job, so a retry resumes instead of starting over. With
@@ -26,9 +28,7 @@ rule run:
     params:
         python=PYTHON,
         init=lambda wc, input: f"--init-from {input.init}" if input.init else "",
-        wall=lambda wc, resources: (
-            f"--max-wall-time {max(60, 60 * resources.runtime - 300)}"
-            if config.get("wall_limit", False) else ""),
+        wall=wall_option,
         dt=S["dt"],
         integrator=S["integrator"],
         tolerance=S["contact_tolerance"],
@@ -37,10 +37,4 @@ rule run:
         strain=S["production_strain"],
         interval=S["sample_interval"],
     shell:
-        "NUMBA_NUM_THREADS={threads} {params.python} -m engine run --quiet"
-        " --alpha {wildcards.alpha} --phi {wildcards.phi} --gammadot {wildcards.gammadot}"
-        " --mu {wildcards.mu} --N {wildcards.N} --dt {params.dt}"
-        " --integrator {params.integrator} --contact-tolerance {params.tolerance}"
-        " --seed {params.seed} --warmup-strain {params.warmup} --strain {params.strain}"
-        " --sample-interval {params.interval} {params.wall}"
-        " {params.init} --out {output} > {log} 2>&1"
+        ENGINE_RUN

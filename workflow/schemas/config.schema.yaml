@@ -7,6 +7,11 @@ properties:
   scale:
     type: string
     description: which entry of `scales` to build (smoke, quick, paper, or your own)
+  engine_speed:
+    type: string
+    default: workflow/engine_speed.yaml
+    description: measured engine speeds (python -m analysis engine-speed), relative to
+      the Snakefile's folder unless absolute
   wall_limit:
     type: boolean
     default: false
@@ -25,7 +30,7 @@ $defs:
     additionalProperties: false
     required: [N, N_large, dt, integrator, contact_tolerance, seed, warmup_strain,
                production_strain, sample_interval, gammadots, alphas, alphas_wz, phis,
-               phi_scan, phi_J, mu_capped, chain_init]
+               phi_scan, phi_J, mu_capped, chain_init, cost]
     properties:
       N: {type: integer, minimum: 8, multipleOf: 2, description: particles per run}
       N_large: {type: integer, minimum: 8, multipleOf: 2,
@@ -74,3 +79,54 @@ $defs:
                   description: the finite cap of fig 7}
       chain_init: {type: boolean,
                    description: start each run from the steady state at the next higher rate}
+      cost: {$ref: "#/$defs/cost"}
+  cost:
+    type: object
+    description: >-
+      the cost-accuracy study (`snakemake cost`): one reference scene at alpha and its
+      configured phi_J; every run differs from the tight reference in one setting
+    additionalProperties: false
+    required: [alpha, gammadot, warmup_strain, sample_interval, reference, vary]
+    properties:
+      alpha: {type: number, minimum: 1,
+              description: aspect ratio of the scene (needs a configured phi_J)}
+      gammadot: {$ref: "#/$defs/rate"}
+      warmup_strain: {type: number, minimum: 0}
+      sample_interval: {type: number, exclusiveMinimum: 0}
+      reference:
+        type: object
+        additionalProperties: false
+        required: [dt, integrator, contact_tolerance, strain, N]
+        properties:
+          dt: {type: number, exclusiveMinimum: 0}
+          integrator: {enum: [heun, verlet]}
+          contact_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+          strain: {type: number, exclusiveMinimum: 0, description: production strain}
+          N: {type: integer, minimum: 8, multipleOf: 2}
+      vary:
+        type: object
+        additionalProperties: false
+        required: [dt, contact_tolerance, strain, N]
+        properties:
+          dt:
+            type: array
+            minItems: 4
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0}
+            description: time steps, run with each integrator (heun, verlet)
+          contact_tolerance:
+            type: array
+            minItems: 4
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+          strain:
+            type: array
+            minItems: 4
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0}
+            description: production strains (the statistical series)
+          N:
+            type: array
+            minItems: 3
+            uniqueItems: true
+            items: {type: integer, minimum: 8, multipleOf: 2}

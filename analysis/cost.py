@@ -1,0 +1,507 @@
+"""What runs cost: the engine-speed model, the estimate of a scale before
+running it, and the cost–accuracy study (its table and the defaults it
+supports).
+
+Pure Python (numpy, pandas, xarray, yaml): it reads run files and the
+measured engine speed and runs nothing.
+
+**Speed model.** The engine advances ``speed(alpha, integrator)``
+particle-steps per CPU second on one thread (``engine bench``); the table of
+measured speeds lives in one file, ``workflow/engine_speed.yaml``, written by
+``python -m analysis engine-speed`` from the benchmark's JSON lines. Spheres
+(``alpha = 1``, closed-form contacts) have their own entry; for a spheroid the
+speed is interpolated linearly in ``alpha`` between the measured aspect ratios
+(clamped at the ends). The speed per particle is taken as independent of
+``N``, ``phi``, ``gammadot``, ``dt`` and the solver tolerance. A run of
+strain ``warmup + production`` at time step ``dt`` takes
+
+    steps = (warmup_strain + production_strain) / (gammadot dt)
+    seconds = steps N / speed(alpha, integrator)
+
+(preparation and sampling are not counted: small at the scales of the study).
+
+**Cost–accuracy study.** Runs of one reference scene, each differing from a
+tight reference in one setting (a *series*): the time step for each
+integrator (``dt-heun``, ``dt-verlet``), the contact-solver tolerance
+(``tolerance``) and ``N`` are *systematic* series: their error is the
+deviation ``|x - x_ref|`` of an observable from the reference, with the
+combined statistical error ``dev_err = sqrt(err^2 + err_ref^2)``; the
+systematic error itself is estimated as ``sqrt(max(0, dev^2 - dev_err^2))``
+(the noise of both runs taken out of the deviation: ``E[dev^2] = bias^2 +
+dev_err^2``). The production strain (``strain``) is the *statistical* series:
+its error is the run's own statistical error ``err`` (its deviation from the
+reference is in the table as well: with the same seed and settings these
+runs are the first part of the reference's trajectory, so it shows how far a
+short run's mean is from the long run's, transients included).
+
+The yardstick is the statistical error of the scale's standard run
+(``standard_errors``): the error of the longest run of the strain series or
+the reference, scaled as ``err sqrt(strain / standard_strain)`` (errors of
+time averages fall as ``strain^-1/2``). The longest run is used because its
+blocking analysis reaches the longest blocks: the errors that short runs
+report for themselves are too small when the correlations are long (they are
+then flagged ``error_reliable = 0`` in the run files).
+"""
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: Observables whose accuracy the study measures (MODEL.md Section 5).
+OBSERVABLES = ("p", "v_over_w", "W", "frac_T", "frac_X", "frac_R")
+#: Series of the study: what each varies, and the kind of error it shows.
+SYSTEMATIC = ("dt-heun", "dt-verlet", "tolerance", "N")
+STATISTICAL = ("strain",)
+SERIES = SYSTEMATIC + STATISTICAL
+#: Safety factor and fixed minutes (start-up) of a run's requested runtime.
+RUNTIME_SAFETY = 1.5
+RUNTIME_OVERHEAD_MINUTES = 1
+
+
+class CostError(ValueError):
+    """Bad speed table, plan or cost run (one-line message)."""
+
+
+# --------------------------------------------------------------------------
+# the speed model
+
+
+@dataclasses.dataclass(frozen=True)
+class EngineSpeed:
+    """Measured speeds: ``rows`` of ``(alpha, integrator, particle-steps per
+    second)``; ``source`` says how and where they were measured."""
+
+    rows: tuple
+    source: dict = dataclasses.field(default_factory=dict)
+
+    def speed(self, alpha, integrator):
+        """Particle-steps per second of a scene (module docstring)."""
+        alpha = float(alpha)
+        rows = [(a, s) for a, i, s in self.rows if i == integrator]
+        if alpha == 1.0:
+            rows = [(a, s) for a, s in rows if a == 1.0]
+        else:
+            rows = sorted((a, s) for a, s in rows if a > 1.0)
+        if not rows:
+            kind = "spheres" if alpha == 1.0 else "spheroids"
+            raise CostError(f"engine speed: no measured speed for {kind} with the "
+                            f"{integrator} integrator")
+        alphas = np.array([a for a, _ in rows])
+        speeds = np.array([s for _, s in rows])
+        return float(np.interp(alpha, alphas, speeds))
+
+    def run_seconds(self, alpha, N, gammadot, dt, integrator, warmup_strain, strain):
+        """Expected CPU seconds of one run (module docstring)."""
+        return run_steps(gammadot, dt, warmup_strain, strain) * int(N) \
+            / self.speed(alpha, integrator)
+
+
+def run_steps(gammadot, dt, warmup_strain, strain):
+    """Time steps of a run of ``warmup_strain + strain`` at ``gammadot``, ``dt``."""
+    return (float(warmup_strain) + float(strain)) / (float(gammadot) * float(dt))
+
+
+def expected_minutes(seconds):
+    """The runtime to ask a cluster for: the expected time with a safety
+    factor, plus start-up, in whole minutes."""
+    return max(1, math.ceil(RUNTIME_SAFETY * seconds / 60 + RUNTIME_OVERHEAD_MINUTES))
+
+
+def load_speed(path):
+    """Read the speed table (``workflow/engine_speed.yaml``)."""
+    import yaml
+
+    try:
+        with open(path) as handle:
+            document = yaml.safe_load(handle)
+    except (OSError, yaml.YAMLError) as error:
+        raise CostError(f"engine speed: cannot read {path}: {error}") from None
+    try:
+        rows = tuple((float(r["alpha"]), str(r["integrator"]),
+                      float(r["particle_steps_per_second"]))
+                     for r in document["speeds"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise CostError(f"engine speed: {path} needs a list 'speeds' of alpha, "
+                        f"integrator, particle_steps_per_second ({error})") from None
+    if any(s <= 0 or not math.isfinite(s) for _, _, s in rows):
+        raise CostError(f"engine speed: {path} has a speed that is not > 0")
+    source = {k: v for k, v in document.items() if k != "speeds"}
+    return EngineSpeed(rows, source)
+
+
+def speed_document(bench_lines, command, machine):
+    """The speed table (a dict for YAML) from ``engine bench`` JSON lines;
+    repeated (alpha, integrator) measurements are averaged."""
+    measured = {}
+    context = {}
+    for line in bench_lines:
+        line = line.strip()
+        if not line.startswith("{"):
+            continue
+        record = json.loads(line)
+        key = (float(record["alpha"]), str(record["integrator"]))
+        measured.setdefault(key, []).append(float(record["particle_steps_per_second"]))
+        context = {k: record[k] for k in ("N", "phi", "gammadot", "dt", "threads",
+                                          "numba_version") if k in record}
+    if not measured:
+        raise CostError("engine speed: no benchmark lines (JSON) in the input")
+    return {
+        "command": command, "machine": machine, "context": context,
+        "speeds": [{"alpha": a, "integrator": i,
+                    "particle_steps_per_second": float(f"{np.mean(v):.4g}")}
+                   for (a, i), v in sorted(measured.items())],
+    }
+
+
+# --------------------------------------------------------------------------
+# the estimate of a scale
+
+
+def estimate(plan, speed):
+    """CPU hours per target and in all.
+
+    ``plan`` maps a target name to its runs, each a dict with ``path,
+    alpha, N, gammadot, dt, integrator, warmup_strain, strain``; a run in
+    several targets counts once in the total. Returns a ``pandas.DataFrame``
+    with one row per target (``runs``, ``particle_steps``, ``cpu_hours``,
+    ``longest_run_hours``) and a last row ``total``."""
+    import pandas as pd
+
+    rows, everything = [], {}
+    for target, runs in plan.items():
+        unique = {run["path"]: run for run in runs}
+        everything.update(unique)
+        rows.append(_estimate_row(target, unique.values(), speed))
+    rows.append(_estimate_row("total", everything.values(), speed))
+    return pd.DataFrame(rows)
+
+
+def _estimate_row(target, runs, speed):
+    steps = seconds = longest = 0.0
+    count = 0
+    for run in runs:
+        run_steps_ = run_steps(run["gammadot"], run["dt"], run["warmup_strain"],
+                               run["strain"]) * int(run["N"])
+        cost = speed.run_seconds(run["alpha"], run["N"], run["gammadot"], run["dt"],
+                                 run["integrator"], run["warmup_strain"], run["strain"])
+        steps += run_steps_
+        seconds += cost
+        longest = max(longest, cost)
+        count += 1
+    return {"target": target, "runs": count, "particle_steps": steps,
+            "cpu_hours": seconds / 3600, "longest_run_hours": longest / 3600}
+
+
+def format_estimate(table, scale, speed, assumptions=()):
+    """The estimate as text (what ``snakemake estimate`` prints)."""
+    lines = [f"Expected CPU time of scale '{scale}' (one thread per run; "
+             f"from measured engine speeds, nothing run):", ""]
+    width = max(len(str(t)) for t in table["target"])
+    lines.append(f"{'target':<{width}}  {'runs':>6}  {'particle-steps':>14}  "
+                 f"{'CPU hours':>10}  {'longest run (h)':>15}")
+    for row in table.itertuples():
+        if row.target == "total":
+            lines.append("-" * (width + 55))
+        lines.append(f"{row.target:<{width}}  {row.runs:>6d}  {row.particle_steps:>14.3e}  "
+                     f"{row.cpu_hours:>10.4g}  {row.longest_run_hours:>15.3g}")
+    lines.append("")
+    lines.append("Runs shared by several targets count once in the total.")
+    lines.append("Speeds (particle-steps per second): " + ", ".join(
+        f"alpha {a:g} {i} {s:.3g}" for a, i, s in speed.rows)
+        + (f" (measured: {speed.source.get('machine', '?')})" if speed.source else ""))
+    lines.extend(f"Assumption: {text}" for text in assumptions)
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------
+# the cost-accuracy study
+
+
+def read_cost_run(path):
+    """One run of the study: its settings, CPU times and observables, or
+    ``status = "unstable"`` for a run the engine stopped with a numerical
+    instability (written by ``record_unstable``)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise CostError(f"cost: run file {path} is missing")
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds = ds.load()
+    except Exception as error:  # netCDF4 raises several kinds
+        raise CostError(f"cost: cannot read {path}: {error}") from None
+    attrs = ds.attrs
+    if attrs.get("status") == "unstable":
+        return {"status": "unstable", "message": str(attrs.get("message", ""))}
+    record = {"status": "ok", "message": ""}
+    for key in ("dt", "integrator", "contact_tolerance", "production_strain",
+                "warmup_strain", "N", "gammadot", "steps", "cpu_time",
+                "stepping_cpu_time", "wall_time"):
+        record[key] = attrs.get(key, math.nan)
+    if not np.isfinite(float(record["stepping_cpu_time"])):
+        raise CostError(f"cost: {path} records no stepping_cpu_time (run it again "
+                        f"with this engine)")
+    strain_total = float(record["steps"]) * float(record["gammadot"]) * float(record["dt"])
+    record["cpu_per_strain"] = float(record["stepping_cpu_time"]) / strain_total
+    record["production_cpu_time"] = record["cpu_per_strain"] \
+        * float(record["production_strain"])
+    for name in OBSERVABLES:
+        record[name] = float(ds[name].values) if name in ds else math.nan
+        record[f"{name}_err"] = float(ds[f"{name}_err"].values) \
+            if f"{name}_err" in ds else math.nan
+    return record
+
+
+def record_unstable(log_path, out, settings=None):
+    """Write the marker of a run that stopped with a numerical instability:
+    a netCDF file with ``status = "unstable"`` and the engine's message (the
+    last ``error:`` line of its log)."""
+    import xarray as xr
+
+    from .aggregate import write
+
+    lines = Path(log_path).read_text().splitlines() if Path(log_path).is_file() else []
+    errors = [line for line in lines if line.startswith("error:")]
+    message = errors[-1] if errors else (lines[-1] if lines else "")
+    if "instability" not in message:
+        raise CostError(f"cost: {log_path} does not report a numerical instability "
+                        f"({message or 'empty log'})")
+    ds = xr.Dataset(attrs={"status": "unstable", "message": message,
+                           "title": "shearjam cost study: run stopped unstable",
+                           **{k: v for k, v in (settings or {}).items()}})
+    write(ds, out)
+    return message
+
+
+def cost_table(plan, reference, standard_strain):
+    """The study's table (a ``pandas.DataFrame``).
+
+    ``plan``: entries ``{"series", "value", "path", "settings"}`` (settings:
+    ``dt, integrator, contact_tolerance, strain, N``, used for unstable
+    runs); ``reference``: path of the reference run; ``standard_strain``: the
+    production strain of the scale's standard runs.
+
+    One row per entry plus a ``reference`` row and a ``standard`` row (kind
+    ``threshold``: ``<name>_error`` is the statistical error of a standard
+    run, ``standard_errors``). Per observable: the value and ``_err``, the
+    deviation ``_dev = x - x_ref`` with ``_dev_err = sqrt(err^2 +
+    err_ref^2)`` (0 and 0 for the reference run itself), ``_error`` (``|dev|``
+    in systematic series, ``err`` in the statistical one), ``_ratio`` =
+    ``_error`` over the standard run's statistical error, and for the
+    systematic series ``_sys = sqrt(max(0, dev^2 - dev_err^2))`` (the
+    estimated systematic error) and ``_sys_ratio``. ``within`` says whether
+    (for the systematic series) every observable's ``_sys`` stays below the
+    standard run's statistical error; ``resolved`` whether every
+    ``_dev_err`` does (else the comparison is limited by noise). The combined error assumes independent runs; runs from
+    the same initial state stay correlated for a while, so for them it is an
+    upper bound on the noise of the deviation."""
+    import pandas as pd
+
+    ref = read_cost_run(reference)
+    if ref["status"] != "ok":
+        raise CostError(f"cost: the reference run {reference} is not usable "
+                        f"({ref['message']})")
+    rows = [_row("reference", "reference", "", reference, ref, ref, same=True)]
+    for entry in plan:
+        series = entry["series"]
+        if series not in SERIES:
+            raise CostError(f"cost: unknown series {series!r} (one of {', '.join(SERIES)})")
+        record = read_cost_run(entry["path"])
+        for key, value in (entry.get("settings") or {}).items():
+            name = "production_strain" if key == "strain" else key
+            if record["status"] != "ok" or name not in record:
+                record[name] = value
+        kind = "systematic" if series in SYSTEMATIC else "statistical"
+        same = Path(entry["path"]).resolve() == Path(reference).resolve()
+        rows.append(_row(series, kind, entry["value"], entry["path"], record, ref, same))
+    table = pd.DataFrame(rows)
+    threshold = standard_errors(table, standard_strain)
+    standard = {"series": "standard", "kind": "threshold", "value": str(standard_strain),
+                "status": "estimate", "production_strain": float(standard_strain)}
+    for name in OBSERVABLES:
+        standard[f"{name}_error"] = threshold[name]
+    table = pd.concat([table, pd.DataFrame([standard])], ignore_index=True)
+    within = np.ones(len(table), dtype=bool)
+    resolved = np.ones(len(table), dtype=bool)
+    for name in OBSERVABLES:
+        table[f"{name}_ratio"] = table[f"{name}_error"] / threshold[name]
+        dev = table[f"{name}_dev"].astype(float).values
+        dev_err = table[f"{name}_dev_err"].astype(float).values
+        sys_error = np.sqrt(np.maximum(0.0, dev ** 2 - dev_err ** 2))
+        table[f"{name}_sys"] = np.where(table["kind"] == "systematic", sys_error, np.nan)
+        table[f"{name}_sys_ratio"] = table[f"{name}_sys"] / threshold[name]
+        if np.isfinite(threshold[name]):
+            within &= table[f"{name}_sys_ratio"].values <= 1.0
+            resolved &= dev_err < threshold[name]
+    # within: judged for the systematic series only (the reference passes by
+    # definition); empty for the strain series and the threshold row
+    table["within"] = [bool(w and status == "ok") if kind == "systematic"
+                       else (True if kind == "reference" else None)
+                       for w, status, kind in zip(within, table["status"], table["kind"])]
+    table["resolved"] = [bool(r) if kind == "systematic" and status == "ok" else None
+                         for r, status, kind in zip(resolved, table["status"],
+                                                    table["kind"])]
+    return table
+
+
+def _row(series, kind, value, path, record, ref, same):
+    row = {"series": series, "kind": kind, "value": str(value), "status": record["status"],
+           "message": record.get("message", ""), "path": str(path)}
+    for key in ("dt", "integrator", "contact_tolerance", "production_strain", "N",
+                "steps", "cpu_time", "stepping_cpu_time", "cpu_per_strain",
+                "production_cpu_time"):
+        row[key] = record.get(key, math.nan)
+    for name in OBSERVABLES:
+        x, err = record.get(name, math.nan), record.get(f"{name}_err", math.nan)
+        if same:
+            dev, dev_err = 0.0, 0.0
+        else:
+            dev = x - ref[name]
+            dev_err = math.hypot(err, ref[f"{name}_err"])
+        row[name], row[f"{name}_err"] = x, err
+        row[f"{name}_dev"], row[f"{name}_dev_err"] = dev, dev_err
+        row[f"{name}_error"] = err if kind in ("statistical", "reference") else abs(dev)
+    return row
+
+
+def standard_errors(table, standard_strain):
+    """Statistical error of each observable in a standard run (production
+    strain ``standard_strain``): the error of the longest run of the strain
+    series and the reference (with a finite error), scaled by
+    ``sqrt(strain / standard_strain)``."""
+    picked = table[(table["kind"].isin(["statistical", "reference"]))
+                   & (table["status"] == "ok")]
+    out = {}
+    for name in OBSERVABLES:
+        finite = picked[np.isfinite(picked[f"{name}_err"].astype(float))]
+        if not len(finite):
+            out[name] = math.nan
+            continue
+        longest = finite.loc[finite["production_strain"].astype(float).idxmax()]
+        out[name] = float(longest[f"{name}_err"]) * math.sqrt(
+            float(longest["production_strain"]) / float(standard_strain))
+    return out
+
+
+def recommend(table, current=None):
+    """The cheapest settings whose systematic error stays below the
+    statistical error of a standard run (every observable).
+
+    For each integrator the largest ``dt`` of its series such that it and
+    every smaller ``dt`` are stable and within (the reference passes by
+    definition); of these the one with the least CPU time per strain. For the
+    tolerance the loosest value such that it and every tighter one are within.
+    ``current``: the scale's defaults ``{dt, integrator, contact_tolerance}``,
+    judged as well where the series holds them. Returns a dict."""
+    ref = table[table["series"] == "reference"].iloc[0]
+    ref_dt, ref_tol = float(ref["dt"]), float(ref["contact_tolerance"])
+    result = {"dt": {}, "notes": []}
+    candidates = []
+    for integrator in ("heun", "verlet"):
+        rows = table[table["series"] == f"dt-{integrator}"].copy()
+        if integrator == ref["integrator"]:
+            rows = rows[~_same(rows["dt"].astype(float), ref_dt)]
+            rows = _concat(rows, table[table["series"] == "reference"])
+        rows = rows.assign(_x=rows["dt"].astype(float)).sort_values("_x")
+        best = _last_consecutive(rows)
+        if best is not None:
+            candidates.append((float(best["cpu_per_strain"]), integrator,
+                               float(best["dt"])))
+            result["dt"][integrator] = float(best["dt"])
+        unstable = rows[rows["status"] == "unstable"]["_x"]
+        if len(unstable):
+            result["notes"].append(f"{integrator}: unstable from dt = {unstable.min():g}")
+    if candidates:
+        cpu, integrator, dt = min(candidates)
+        result.update(integrator=integrator, dt_choice=dt, cpu_per_strain=cpu)
+    rows = table[table["series"] == "tolerance"]
+    rows = _concat(rows[~_same(rows["contact_tolerance"].astype(float), ref_tol)],
+                   table[table["series"] == "reference"])
+    rows = rows.assign(_x=rows["contact_tolerance"].astype(float)).sort_values("_x")
+    best = _last_consecutive(rows)
+    result["contact_tolerance"] = float(best["contact_tolerance"]) if best is not None \
+        else ref_tol
+    if current is not None:
+        result["current"] = dict(current)
+        match = table[(table["series"] == f"dt-{current['integrator']}")
+                      & _same(table["dt"].astype(float), float(current["dt"]))]
+        result["current_dt_within"] = bool(match["within"].iloc[0]) if len(match) \
+            else None
+        match = table[(table["series"] == "tolerance") & _same(
+            table["contact_tolerance"].astype(float), float(current["contact_tolerance"]))]
+        result["current_tolerance_within"] = bool(match["within"].iloc[0]) \
+            if len(match) else None
+    return result
+
+
+def _same(values, value):
+    """Equal to 1e-9 relative (no absolute tolerance: tolerances are tiny)."""
+    return np.isclose(values, value, rtol=1e-9, atol=0.0)
+
+
+def _concat(a, b):
+    import pandas as pd
+
+    return pd.concat([a, b]) if len(a) else b
+
+
+def _last_consecutive(rows):
+    """The last row (in the given order) of the leading run of rows that
+    are stable and within."""
+    best = None
+    for _, row in rows.iterrows():
+        if row["status"] != "ok" or not bool(row["within"]):
+            break
+        best = row
+    return best
+
+
+def summary_markdown(table, recommendation):
+    """A compact table (series, value, CPU per strain, error over the
+    standard statistical error per observable) and the recommendation."""
+    head = ["series", "kind", "value", "CPU s / strain"] + [
+        f"{name}" for name in OBSERVABLES] + ["within", "resolved"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for _, row in table.iterrows():
+        cells = [row["series"], row["kind"], str(row["value"])]
+        if row["kind"] == "threshold":
+            cells.append("")
+            cells += [f"σ = {row[f'{n}_error']:.2g}" for n in OBSERVABLES]
+            cells += ["", ""]
+        elif row["status"] != "ok":
+            cells += [row["status"]] + [""] * len(OBSERVABLES) + ["no", ""]
+        else:
+            cells.append(f"{row['cpu_per_strain']:.3g}")
+            if row["kind"] == "systematic":
+                cells += [f"{row[f'{n}_ratio']:.2f} ({row[f'{n}_sys_ratio']:.2f})"
+                          for n in OBSERVABLES]
+                cells += ["yes" if row["within"] else "no",
+                          "yes" if row["resolved"] else "no"]
+            else:
+                cells += [f"{row[f'{n}_ratio']:.2f}" for n in OBSERVABLES]
+                cells += ["yes" if row["kind"] == "reference" else "", ""]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("Observable columns: error over the statistical error σ of a standard "
+                 "run: for systematic series |x - x_ref| / σ and, in brackets, the "
+                 "estimated systematic error sqrt(dev² - dev_err²) / σ, which decides "
+                 "'within'; for the strain series and the reference the run's own "
+                 "statistical error / σ. 'resolved': the deviation's noise dev_err "
+                 "< σ for every observable.")
+    r = recommendation
+    if "integrator" in r:
+        lines.append(f"Cheapest within: integrator {r['integrator']}, dt = "
+                     f"{r['dt_choice']:g} ({r['cpu_per_strain']:.3g} CPU s per strain); "
+                     + ", ".join(f"largest dt within for {k}: {v:g}"
+                                 for k, v in r["dt"].items())
+                     + f"; contact tolerance {r['contact_tolerance']:g}.")
+    if "current" in r:
+        c = r["current"]
+        lines.append(f"Current defaults: {c['integrator']}, dt = {c['dt']:g} "
+                     f"(within: {r['current_dt_within']}), tolerance "
+                     f"{c['contact_tolerance']:g} (within: {r['current_tolerance_within']}).")
+    lines.extend(r.get("notes", []))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,343 @@
+"""The cost model and the cost–accuracy study (analysis/cost.py,
+figures/cost.py): the speed table and estimate against hand computations, the
+study's table and choice of defaults on synthetic run files with known
+deviations, the unstable marker, the figure, the command lines, and the CPU
+time the engine records."""
+import json
+import math
+import subprocess
+import sys
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+matplotlib.use("Agg")
+
+from analysis import cost  # noqa: E402
+
+OBS = cost.OBSERVABLES
+SPEED = cost.EngineSpeed(((1.0, "heun", 4e6), (1.02, "heun", 1e6), (2.0, "heun", 5e5),
+                          (1.0, "verlet", 8e6), (1.02, "verlet", 2e6)))
+
+
+# ---------------------------------------------------------------- speed model
+
+def test_speed_spheres_and_spheroids_interpolated_in_alpha():
+    assert SPEED.speed(1.0, "heun") == 4e6
+    assert SPEED.speed(1.02, "heun") == 1e6
+    assert SPEED.speed(1.51, "heun") == pytest.approx(7.5e5)  # halfway 1.02 .. 2.0
+    assert SPEED.speed(2.5, "heun") == 5e5  # clamped
+    assert SPEED.speed(1.01, "heun") == 1e6  # clamped below; spheres do not count
+    assert SPEED.speed(2.0, "verlet") == 2e6
+
+
+def test_speed_missing_integrator_is_refused():
+    speed = cost.EngineSpeed(((1.0, "heun", 4e6),))
+    with pytest.raises(cost.CostError, match="spheroids with the heun"):
+        speed.speed(1.5, "heun")
+    with pytest.raises(cost.CostError, match="verlet"):
+        speed.speed(1.0, "verlet")
+
+
+def test_run_seconds_and_expected_minutes_by_hand():
+    # 1024 particles, strain 1.5 at gammadot 1e-4 and dt 0.1: 150000 steps
+    seconds = SPEED.run_seconds(1.02, 1024, 1e-4, 0.1, "heun", 0.5, 1.0)
+    assert seconds == pytest.approx(150000 * 1024 / 1e6)
+    assert cost.expected_minutes(seconds) == math.ceil(1.5 * seconds / 60 + 1)
+    assert cost.expected_minutes(0.0) == 1
+
+
+def test_speed_table_from_bench_lines_round_trips(tmp_path):
+    lines = [json.dumps({"alpha": a, "integrator": i, "particle_steps_per_second": s,
+                         "N": 1024, "threads": 1})
+             for a, i, s in [(1.0, "heun", 3e6), (1.02, "heun", 1e6), (1.02, "heun", 2e6),
+                             (1.02, "verlet", 4e6)]]
+    document = cost.speed_document(["noise\n"] + lines, "bench ...", "test machine")
+    import yaml
+
+    path = tmp_path / "speed.yaml"
+    path.write_text(yaml.safe_dump(document))
+    speed = cost.load_speed(path)
+    assert speed.speed(1.02, "heun") == pytest.approx(1.5e6)  # mean of repeats
+    assert speed.speed(1.02, "verlet") == 4e6
+    assert speed.source["machine"] == "test machine"
+    with pytest.raises(cost.CostError):
+        cost.speed_document(["not json"], "c", "m")
+
+
+def test_the_repository_speed_table_loads():
+    from pathlib import Path
+
+    speed = cost.load_speed(Path(__file__).resolve().parent.parent / "workflow"
+                            / "engine_speed.yaml")
+    for integrator in ("heun", "verlet"):
+        assert speed.speed(1.0, integrator) > speed.speed(1.02, integrator) > 0
+    assert "command" in speed.source and "machine" in speed.source
+
+
+# ---------------------------------------------------------------- estimate
+
+def test_estimate_counts_shared_runs_once():
+    a = {"path": "a", "alpha": 1.0, "N": 100, "gammadot": 1e-2, "dt": 0.1,
+         "integrator": "heun", "warmup_strain": 0.5, "strain": 1.5}
+    b = dict(a, path="b", alpha=1.02)
+    c = dict(a, path="c", alpha=1.02, gammadot=1e-3, integrator="verlet")
+    table = cost.estimate({"one": [a, b], "two": [b, c, c]}, SPEED)
+    seconds = {"a": 2000 * 100 / 4e6, "b": 2000 * 100 / 1e6, "c": 20000 * 100 / 2e6}
+    rows = table.set_index("target")
+    assert list(table["target"]) == ["one", "two", "total"]
+    assert rows.loc["one", "runs"] == 2 and rows.loc["two", "runs"] == 2
+    assert rows.loc["total", "runs"] == 3
+    assert rows.loc["one", "cpu_hours"] == pytest.approx((seconds["a"] + seconds["b"]) / 3600)
+    assert rows.loc["two", "cpu_hours"] == pytest.approx((seconds["b"] + seconds["c"]) / 3600)
+    assert rows.loc["total", "cpu_hours"] == pytest.approx(sum(seconds.values()) / 3600)
+    assert rows.loc["total", "particle_steps"] == pytest.approx((2000 + 2000 + 20000) * 100)
+    assert rows.loc["two", "longest_run_hours"] == pytest.approx(seconds["c"] / 3600)
+    text = cost.format_estimate(table, "test", SPEED, ["an assumption"])
+    assert "total" in text and "Assumption: an assumption" in text
+    assert f"{sum(seconds.values()) / 3600:.4g}" in text
+
+
+# ---------------------------------------------------------------- the study
+
+REFERENCE = {"dt": 0.0125, "integrator": "heun", "contact_tolerance": 1e-12,
+             "production_strain": 8.0, "N": 256}
+TRUE = {"p": 0.01, "v_over_w": 0.3, "W": 1.2, "frac_T": 1.5, "frac_X": -0.8, "frac_R": 0.3}
+SIGMA1 = {name: 0.02 * abs(v) for name, v in TRUE.items()}  # error at strain 1
+
+
+def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, **settings):
+    """A synthetic run file: every observable at TRUE * (1 + shift) with the
+    error SIGMA1 / sqrt(strain), and CPU times for its steps."""
+    attrs = dict(REFERENCE, gammadot=1e-2, warmup_strain=0.5, **settings)
+    attrs["production_strain"] = strain
+    steps = (0.5 + strain) / (attrs["gammadot"] * attrs["dt"])
+    attrs.update(steps=steps, stepping_cpu_time=steps * cpu_per_step,
+                 cpu_time=steps * cpu_per_step + 1.0, wall_time=1.0)
+    data = {}
+    for name, value in TRUE.items():
+        data[name] = ((), value * (1 + shift))
+        data[f"{name}_err"] = ((), SIGMA1[name] / math.sqrt(strain))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4")
+    return str(path)
+
+
+@pytest.fixture()
+def study(tmp_path):
+    """A study with known answers: heun dt error grows as dt^2 (0.2 is out),
+    verlet is cheaper per strain and good to dt 0.1, tolerance 1e-4 is out,
+    N = 128 is off by a finite-size shift; the strain series follows
+    err ~ strain^-1/2. The standard run has strain 1."""
+    ref = write_run(tmp_path / "ref.nc")
+    plan = []
+
+    def add(series, value, shift=0.0, unstable=False, **kw):
+        path = tmp_path / f"{series}-{value}.nc"
+        if unstable:
+            log = tmp_path / f"{series}-{value}.log"
+            log.write_text("error: numerical instability: particles move 0.3 per step "
+                           "(limit 0.1) by step 10 (strain 0.01); the time step dt = "
+                           f"{value} is too large for this scene, reduce it\n")
+            cost.record_unstable(log, path)
+        else:
+            write_run(path, shift=shift, **kw)
+        settings = dict(dt=REFERENCE["dt"], integrator="heun",
+                        contact_tolerance=REFERENCE["contact_tolerance"],
+                        strain=8.0, N=256)
+        settings.update({k: v for k, v in kw.items() if k != "cpu_per_step"})
+        plan.append({"series": series, "value": str(value), "path": str(path),
+                     "settings": settings})
+
+    # relative shift 0.02 = 1 sigma of a strain-1 run for every observable
+    for dt in (0.025, 0.05, 0.1, 0.2):
+        add("dt-heun", dt, shift=0.02 * (dt / 0.1) ** 2 * 0.9, dt=dt,
+            cpu_per_step=1e-3)
+    for dt in (0.025, 0.05, 0.1):
+        add("dt-verlet", dt, shift=0.02 * (dt / 0.1) ** 2 * 0.5, dt=dt,
+            integrator="verlet", cpu_per_step=0.6e-3)
+    add("dt-verlet", 0.2, unstable=True, dt=0.2, integrator="verlet")
+    for tol, shift in ((1e-4, 0.05), (1e-6, 0.001), (1e-8, 0.0), (1e-10, 0.0)):
+        add("tolerance", tol, shift=shift, contact_tolerance=tol)
+    for strain in (0.25, 0.5, 1.0, 2.0):
+        add("strain", strain, strain=strain)
+    add("N", 128, shift=0.04, N=128)
+    plan.append({"series": "N", "value": "256", "path": ref, "settings": {}})
+    add("N", 512, shift=0.01, N=512)
+    return plan, ref
+
+
+def test_table_deviations_errors_and_threshold(study):
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    assert set(table["series"]) == {"reference", "standard", *cost.SERIES}
+    standard = table[table["kind"] == "threshold"].iloc[0]
+    for name in OBS:  # err * sqrt(strain / 1) = SIGMA1 for every strain
+        assert standard[f"{name}_error"] == pytest.approx(SIGMA1[name])
+    row = table[(table["series"] == "tolerance") & (table["value"] == "0.0001")].iloc[0]
+    for name in OBS:
+        assert row[f"{name}_dev"] == pytest.approx(0.05 * TRUE[name])
+        assert row[f"{name}_error"] == pytest.approx(0.05 * abs(TRUE[name]))
+        assert row[f"{name}_dev_err"] == pytest.approx(
+            math.sqrt(2) * SIGMA1[name] / math.sqrt(8))
+        assert row[f"{name}_ratio"] == pytest.approx(2.5)
+    assert not row["within"]
+    strain = table[(table["series"] == "strain") & (table["value"] == "0.25")].iloc[0]
+    assert strain["kind"] == "statistical"
+    assert strain["p_error"] == pytest.approx(SIGMA1["p"] * 2)  # its own error
+    assert strain["p_ratio"] == pytest.approx(2.0)
+    same = table[(table["series"] == "N") & (table["value"] == "256")].iloc[0]
+    assert same["p_dev"] == 0 and same["within"]
+    unstable = table[table["status"] == "unstable"].iloc[0]
+    assert unstable["series"] == "dt-verlet" and unstable["dt"] == 0.2
+    assert "instability" in unstable["message"] and not unstable["within"]
+    cheap = table[(table["series"] == "dt-verlet") & (table["value"] == "0.1")].iloc[0]
+    heun = table[(table["series"] == "dt-heun") & (table["value"] == "0.1")].iloc[0]
+    assert cheap["cpu_per_strain"] == pytest.approx(0.6 * heun["cpu_per_strain"])
+    assert heun["cpu_per_strain"] == pytest.approx(1e-3 / (1e-2 * 0.1))
+    assert heun["production_cpu_time"] == pytest.approx(heun["cpu_per_strain"] * 8)
+
+
+def test_recommendation_is_the_cheapest_within(study):
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    r = cost.recommend(table, {"dt": 0.1, "integrator": "heun",
+                               "contact_tolerance": 1e-10})
+    # heun: dt 0.1 has 0.9 sigma, 0.2 has 3.6 sigma; verlet 0.1: 0.5 sigma, cheaper
+    assert r["dt"] == {"heun": 0.1, "verlet": 0.1}
+    assert r["integrator"] == "verlet" and r["dt_choice"] == 0.1
+    assert r["contact_tolerance"] == 1e-6
+    assert r["current_dt_within"] is True and r["current_tolerance_within"] is True
+    assert any("verlet: unstable from dt = 0.2" in n for n in r["notes"])
+    text = cost.summary_markdown(table, r)
+    assert "integrator verlet, dt = 0.1" in text and "unstable" in text
+
+
+def test_recommendation_stops_at_the_first_failure(study):
+    """A dt that fails stops the series even if a larger one happens to pass."""
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    table.loc[(table["series"] == "dt-heun") & (table["value"] == "0.05"), "within"] = False
+    assert cost.recommend(table)["dt"]["heun"] == 0.025
+
+
+def test_a_tighter_standard_moves_the_choice(study):
+    """With a standard run 16 times longer (errors 4 times smaller) heun
+    dt = 0.1 (0.9 sigma of a strain-1 run) no longer passes."""
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=16.0)
+    r = cost.recommend(table)
+    assert r["dt"]["heun"] == 0.05
+
+
+def test_record_unstable_needs_an_instability(tmp_path):
+    log = tmp_path / "run.log"
+    log.write_text("error: internal: ValueError: something else\n")
+    with pytest.raises(cost.CostError, match="does not report"):
+        cost.record_unstable(log, tmp_path / "out.nc")
+    assert not (tmp_path / "out.nc").exists()
+
+
+def test_missing_run_file_is_named(study, tmp_path):
+    plan, ref = study
+    plan = plan + [{"series": "N", "value": "1024", "path": str(tmp_path / "gone.nc")}]
+    with pytest.raises(cost.CostError, match="gone.nc"):
+        cost.cost_table(plan, ref, 1.0)
+
+
+# ---------------------------------------------------------------- figure, CLIs
+
+def test_figure_draws_every_series_labelled(study):
+    from figures import cost as figure
+
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    fig = figure.draw(table)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == len(OBS)
+    for ax in axes:
+        assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+        labels = [t.get_text() for t in ax.texts]
+        assert "0.025" in labels and "$10^{-4}$" in labels and "128" in labels
+        assert "0.25" in labels  # the strain series
+        ys = [line.get_ydata() for line in ax.lines if len(line.get_ydata()) == 2
+              and np.allclose(line.get_ydata(), 1.0)]
+        assert ys, "the standard statistical error line at 1"
+    assert "dt-verlet 0.2" in fig._suptitle.get_text()
+    legend = fig.legends[0]
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert "strain (statistical)" in texts and "solver tolerance" in texts
+
+
+def test_command_lines_table_and_figure(study, tmp_path):
+    plan, ref = study
+    csv, md = tmp_path / "cost.csv", tmp_path / "summary.md"
+    out = subprocess.run(
+        [sys.executable, "-m", "analysis", "cost-table", "--plan", json.dumps(plan),
+         "--reference", ref, "--standard-strain", "1", "--current",
+         json.dumps({"dt": 0.1, "integrator": "heun", "contact_tolerance": 1e-10}),
+         "--csv", str(csv), "--summary", str(md)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    table = pd.read_csv(csv)
+    assert len(table) == len(plan) + 2
+    assert "Cheapest within" in md.read_text()
+    pdf, png = tmp_path / "cost.pdf", tmp_path / "cost.png"
+    out = subprocess.run([sys.executable, "-m", "figures", "cost", "--table", str(csv),
+                          "--pdf", str(pdf), "--png", str(png)],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert pdf.stat().st_size > 1000 and png.stat().st_size > 1000
+    bad = subprocess.run([sys.executable, "-m", "analysis", "cost-table", "--plan", "[]",
+                          "--reference", str(tmp_path / "none.nc"), "--standard-strain",
+                          "1", "--csv", str(csv)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "none.nc" in bad.stderr
+
+
+# ---------------------------------------------------------------- the engine
+
+def test_engine_records_cpu_time_and_exits_3_when_unstable(tmp_path):
+    from engine.cli import main
+
+    out = tmp_path / "run.nc"
+    status = main(["run", "--quiet", "--N", "64", "--alpha", "1.02", "--phi", "0.64",
+                   "--gammadot", "0.05", "--warmup-strain", "0.01", "--strain", "0.02",
+                   "--sample-interval", "0.005", "--out", str(out)])
+    assert status == 0
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        assert 0 < ds.attrs["stepping_cpu_time"] <= ds.attrs["cpu_time"]
+    record = cost.read_cost_run(out)
+    assert record["cpu_per_strain"] > 0 and record["status"] == "ok"
+    status = main(["run", "--quiet", "--N", "64", "--alpha", "1.0", "--phi", "0.62",
+                   "--gammadot", "0.01", "--dt", "8", "--k-d", "0", "--warmup-strain",
+                   "0", "--strain", "400", "--sample-interval", "1",
+                   "--out", str(tmp_path / "unstable.nc")])
+    assert status == 3
+
+
+def test_tolerances_are_told_apart_however_small(study):
+    """1e-10 is not 'the same' as the reference's 1e-12 (no absolute
+    tolerance in the comparison): a failing 1e-10 stops the series there."""
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    table.loc[(table["series"] == "tolerance") & (table["value"] == "1e-10"),
+              "within"] = False
+    assert cost.recommend(table)["contact_tolerance"] == 1e-12
+
+
+def test_noise_is_taken_out_of_the_systematic_error(tmp_path):
+    """A deviation of 1.4 sigma_std whose own noise is sqrt(4/3) sigma_std is
+    an estimated systematic error of sqrt(1.96 - 4/3) = 0.79 sigma_std:
+    within, but not resolved."""
+    ref = write_run(tmp_path / "ref.nc", strain=1.5)
+    # dev_err = sqrt(2) * SIGMA1 / sqrt(1.5) = sqrt(4/3) sigma_std (standard strain 1)
+    path = write_run(tmp_path / "dt.nc", shift=0.02 * 1.4, strain=1.5, dt=0.1)
+    plan = [{"series": "dt-heun", "value": "0.1", "path": path, "settings": {}}]
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    row = table[table["series"] == "dt-heun"].iloc[0]
+    for name in OBS:
+        assert row[f"{name}_ratio"] == pytest.approx(1.4)
+        assert row[f"{name}_sys_ratio"] == pytest.approx(math.sqrt(1.96 - 4 / 3))
+    assert row["within"] and not row["resolved"]

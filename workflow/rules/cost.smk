@@ -1,0 +1,104 @@
+# What accuracy costs in time, and what a scale will cost before it runs.
+#
+#   snakemake --cores 2 cost                         # the cost-accuracy study
+#   snakemake --cores 1 estimate --config scale=paper   # CPU hours, nothing run
+#
+# The study (config: scales.<scale>.cost): one reference scene (alpha at its
+# configured phi_J); every run differs from the tight reference in one
+# setting. A run's path holds all its settings, so a variant that equals the
+# reference is the reference run (run once). Runs use the grid's command line
+# (ENGINE_RUN); a time step the engine refuses as unstable (exit 3) is
+# recorded as an "unstable" point instead of failing the target. The table,
+# the choice of defaults and the figure come from analysis/cost.py and
+# figures/cost.py; the helpers (cost_plan, cost_path, estimate_text) are in
+# common.smk.
+
+rule cost_run:
+    conda:
+        "../envs/shearjam.yaml"
+    output:
+        COST_RUN_PATH,
+    log:
+        COST_LOG_PATH,
+    benchmark:
+        COST_BENCHMARK_PATH
+    threads: 1
+    group:
+        lambda wc: short_run_group(wc, cost_expected_minutes)
+    resources:
+        runtime=cost_expected_minutes,
+        mem_mb=lambda wc: 500 + int(wc.N) // 20,
+    params:
+        python=PYTHON,
+        init="",
+        wall=wall_option,
+        dt=lambda wc: wc.dt,
+        integrator=lambda wc: wc.integrator,
+        tolerance=lambda wc: wc.tolerance,
+        seed=S["seed"],
+        warmup=C["warmup_strain"],
+        strain=lambda wc: wc.strain,
+        interval=C["sample_interval"],
+    shell:
+        COST_ENGINE_RUN
+
+
+rule cost_table:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        runs=lambda wc: cost_runs(),
+        reference=lambda wc: cost_path(cost_settings()),
+    output:
+        csv="results/{scale}/cost.csv",
+        summary="results/{scale}/cost-summary.md",
+    log:
+        "results/{scale}/logs/cost-table.log",
+    params:
+        python=PYTHON,
+        plan=lambda wc: json.dumps(cost_plan()),
+        standard=S["production_strain"],
+        current=json.dumps({"dt": S["dt"], "integrator": S["integrator"],
+                            "contact_tolerance": S["contact_tolerance"]}),
+    shell:
+        "{params.python} -m analysis cost-table --plan '{params.plan}'"
+        " --reference {input.reference} --standard-strain {params.standard}"
+        " --current '{params.current}' --csv {output.csv} --summary {output.summary}"
+        " > {log} 2>&1"
+
+
+rule cost_figure:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        table="results/{scale}/cost.csv",
+        code=os.path.join(workflow.basedir, "figures", "cost.py"),
+        style=os.path.join(workflow.basedir, "figures", "common.py"),
+    output:
+        pdf="results/{scale}/figures/cost.pdf",
+        png="results/{scale}/figures/cost.png",
+    log:
+        "results/{scale}/logs/cost-figure.log",
+    params:
+        python=PYTHON,
+    shell:
+        "{params.python} -m figures cost --table {input.table}"
+        " --pdf {output.pdf} --png {output.png} > {log} 2>&1"
+
+
+rule cost:
+    input:
+        f"results/{SCALE}/cost.csv",
+        f"results/{SCALE}/figures/cost.pdf",
+        f"results/{SCALE}/figures/cost.png",
+
+
+rule estimate:
+    localrule: True
+    log:
+        f"results/{SCALE}/logs/estimate.log",
+    run:
+        text = estimate_text()
+        print(text, flush=True)
+        with open(log[0], "w") as handle:
+            handle.write(text + "\n")
