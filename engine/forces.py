@@ -136,18 +136,53 @@ def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image
             bz * fy - by * fz, bx * fz - bz * fx, by * fx - bx * fy)
 
 
-@nb.njit(cache=True, parallel=True)
-def pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
-                pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                spheroid, capped, touching, pair_force, pair_torque_i, pair_torque_j):
-    """Pair terms of every listed pair, in parallel: ``touching[k]`` says
-    whether pair ``k`` is in contact, and only then are its force on ``i`` and
-    torques on ``i`` and ``j`` written (the rest is left as it was: the sum
-    skips it). Returns the total number of contact-solver iterations (0 for
-    spheres)."""
+# -- Summing pair terms into particle totals -----------------------------------
+#
+# The total on a particle is summed in one fixed order, whatever the number of
+# threads: first the pairs in which it is the second member, then its own row,
+# each by increasing pair index. A serial pass over the pairs that adds every
+# pair's terms to both particles as it goes produces exactly that order (pairs
+# are listed by first member, so all pairs with first member below ``p`` come
+# before ``p``'s row). With threads, the particles are cut into contiguous
+# blocks, one per thread. Pairs within a block are done by that serial pass;
+# pairs that cross blocks are computed beforehand, in parallel, and stored;
+# each block starts its totals from the stored terms of the pairs that reach
+# it from earlier blocks, and adds the stored terms of its own crossing pairs
+# at their place in its rows. Every pair is computed once, and the result is
+# bit for bit the same for any number of blocks (``tests/test_engine_api.py``).
+# With one block per particle this is the classic two-pass scheme: every pair
+# stored, then summed per particle.
+
+
+@nb.njit(cache=True, inline="always")
+def block_start(block, blocks, n):
+    """First particle of ``block`` when ``n`` particles are cut into
+    ``blocks`` contiguous blocks: ``ceil(block n / blocks)``."""
+    return -((-block * n) // blocks)
+
+
+@nb.njit(cache=True)
+def _cross_block_pairs_in_range(pair_from, pair_to, first, partner, pos, vel, omega, axis,
+                                semi_major, semi_minor, pair_lam, box_length, offset,
+                                gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
+                                blocks, touching, pair_force, pair_torque_i,
+                                pair_torque_j):
+    """``cross_block_pair_forces`` for the pairs ``pair_from .. pair_to - 1``
+    (a serial loop: as the body of a parallel loop it would pay numba's
+    reference counting on every pair)."""
+    n = pos.shape[0]
     shear_velocity = gammadot * box_length
     iterations_total = 0
-    for k in nb.prange(first.shape[0]):
+    row = -1
+    row_block_start = row_block_end = 0
+    for k in range(pair_from, pair_to):
+        if first[k] != row:  # pairs come by first member: one division per row
+            row = first[k]
+            block = (row * blocks) // n
+            row_block_start = block_start(block, blocks, n)
+            row_block_end = block_start(block + 1, blocks, n)
+        if row_block_start <= partner[k] < row_block_end:
+            continue
         (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
             k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
             offset, tolerance, spheroid)
@@ -169,18 +204,49 @@ def pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
     return iterations_total
 
 
+#: Pairs per parallel task of ``cross_block_pair_forces``.
+PAIR_CHUNK = 1024
+
+
 @nb.njit(cache=True, parallel=True)
-def sum_pair_forces(row_start, col_start, col_pair, touching, pair_force, pair_torque_i,
-                    pair_torque_j, force, torque):
-    """Per-particle totals of the pair terms of pairs in contact, in a fixed
-    order independent of the thread count: first the pairs in which the
-    particle is the second member, then its own row, each by increasing pair
-    index (the order in which ``scatter_pair_forces`` adds them)."""
-    for i in nb.prange(force.shape[0]):
+def cross_block_pair_forces(first, partner, pos, vel, omega, axis, semi_major,
+                            semi_minor, pair_lam, box_length, offset, gammadot, k_e,
+                            k_d, mu, tolerance, spheroid, capped, blocks, touching,
+                            pair_force, pair_torque_i, pair_torque_j):
+    """Terms of the pairs whose members lie in different blocks, in parallel:
+    ``touching[k]`` says whether pair ``k`` is in contact, and only then are
+    its force on ``i`` and torques on ``i`` and ``j`` written. Other pairs are
+    left as they were. With ``blocks = N`` every pair crosses. Returns the
+    number of contact-solver iterations (0 for spheres)."""
+    pairs = first.shape[0]
+    iterations = 0
+    for chunk in nb.prange((pairs + PAIR_CHUNK - 1) // PAIR_CHUNK):
+        iterations += _cross_block_pairs_in_range(
+            chunk * PAIR_CHUNK, min(pairs, (chunk + 1) * PAIR_CHUNK), first, partner, pos,
+            vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
+            gammadot, k_e, k_d, mu, tolerance, spheroid, capped, blocks, touching,
+            pair_force, pair_torque_i, pair_torque_j)
+    return iterations
+
+
+@nb.njit(cache=True)
+def block_forces(block, blocks, first, partner, row_start, col_start, col_pair, pos, vel,
+                 omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
+                 gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
+                 pair_force, pair_torque_i, pair_torque_j, force, torque):
+    """Totals of the particles of one block (see the comment above): the
+    stored terms of crossing pairs, and a serial pass over the block's own
+    pairs. Returns the solver iterations of that pass."""
+    n = pos.shape[0]
+    start = block_start(block, blocks, n)
+    end = block_start(block + 1, blocks, n)
+    for p in range(start, end):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
-        for m in range(col_start[i], col_start[i + 1]):
+        for m in range(col_start[p], col_start[p + 1]):
             k = col_pair[m]
+            if first[k] >= start:
+                break  # ascending k: the rest come from this block's rows
             if touching[k]:
                 fx -= pair_force[k, 0]
                 fy -= pair_force[k, 1]
@@ -188,61 +254,65 @@ def sum_pair_forces(row_start, col_start, col_pair, touching, pair_force, pair_t
                 tx += pair_torque_j[k, 0]
                 ty += pair_torque_j[k, 1]
                 tz += pair_torque_j[k, 2]
-        for k in range(row_start[i], row_start[i + 1]):
-            if touching[k]:
-                fx += pair_force[k, 0]
-                fy += pair_force[k, 1]
-                fz += pair_force[k, 2]
-                tx += pair_torque_i[k, 0]
-                ty += pair_torque_i[k, 1]
-                tz += pair_torque_i[k, 2]
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
-        torque[i, 0] = tx
-        torque[i, 1] = ty
-        torque[i, 2] = tz
-
-
-@nb.njit(cache=True)
-def scatter_pair_forces(first, partner, pos, vel, omega, axis, semi_major, semi_minor,
-                        pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                        spheroid, capped, force, torque):
-    """Forces and torques on every particle in one serial pass, adding each
-    pair's terms to both particles as it goes (no pair storage): the fast
-    path on one thread. Returns the solver iterations.
-
-    Bit for bit the result of ``pair_forces`` + ``sum_pair_forces``: pairs
-    are listed by first member, so every pair in which ``i`` is the second
-    member comes before ``i``'s own row, the order that sum uses."""
+        force[p, 0] = fx
+        force[p, 1] = fy
+        force[p, 2] = fz
+        torque[p, 0] = tx
+        torque[p, 1] = ty
+        torque[p, 2] = tz
     shear_velocity = gammadot * box_length
     iterations_total = 0
-    force[:] = 0.0
-    torque[:] = 0.0
-    for k in range(first.shape[0]):
-        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
-            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
-            offset, tolerance, spheroid)
-        iterations_total += iterations
-        if delta < 1.0:
-            i = first[k]
+    for i in range(start, end):
+        for k in range(row_start[i], row_start[i + 1]):
             j = partner[k]
-            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
-                shear_velocity, k_e, k_d, mu, capped)
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
-            force[j, 0] -= fx
-            force[j, 1] -= fy
-            force[j, 2] -= fz
-            torque[i, 0] += tix
-            torque[i, 1] += tiy
-            torque[i, 2] += tiz
-            torque[j, 0] += tjx
-            torque[j, 1] += tjy
-            torque[j, 2] += tjz
+            if j >= end:
+                if touching[k]:
+                    force[i, 0] += pair_force[k, 0]
+                    force[i, 1] += pair_force[k, 1]
+                    force[i, 2] += pair_force[k, 2]
+                    torque[i, 0] += pair_torque_i[k, 0]
+                    torque[i, 1] += pair_torque_i[k, 1]
+                    torque[i, 2] += pair_torque_i[k, 2]
+                continue
+            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
+                pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                             pair_lam, box_length, offset, tolerance, spheroid)
+            iterations_total += iterations
+            if delta < 1.0:
+                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                    i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
+                    shear_velocity, k_e, k_d, mu, capped)
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                torque[i, 0] += tix
+                torque[i, 1] += tiy
+                torque[i, 2] += tiz
+                torque[j, 0] += tjx
+                torque[j, 1] += tjy
+                torque[j, 2] += tjz
     return iterations_total
+
+
+@nb.njit(cache=True, parallel=True)
+def sum_pair_forces(first, partner, row_start, col_start, col_pair, pos, vel, omega, axis,
+                    semi_major, semi_minor, pair_lam, box_length, offset, gammadot, k_e,
+                    k_d, mu, tolerance, spheroid, capped, blocks, touching, pair_force,
+                    pair_torque_i, pair_torque_j, force, torque):
+    """Forces and torques on every particle, one block per parallel task,
+    after ``cross_block_pair_forces`` with the same ``blocks``. Returns the
+    solver iterations of the pairs within blocks."""
+    iterations = 0
+    for block in nb.prange(blocks):
+        iterations += block_forces(block, blocks, first, partner, row_start, col_start,
+                                   col_pair, pos, vel, omega, axis, semi_major,
+                                   semi_minor, pair_lam, box_length, offset, gammadot,
+                                   k_e, k_d, mu, tolerance, spheroid, capped, touching,
+                                   pair_force, pair_torque_i, pair_torque_j, force, torque)
+    return iterations
 
 
 @nb.njit(cache=True)

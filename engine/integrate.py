@@ -32,7 +32,7 @@ import numpy as np
 from numba import literally
 
 from .box import advance_offset
-from .forces import pair_forces, scatter_pair_forces, sum_pair_forces
+from .forces import cross_block_pair_forces, sum_pair_forces
 from .neighbours import max_nonaffine_displacement, needs_rebuild
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
@@ -52,29 +52,30 @@ def symmetry_axes(quat, axis):
 def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor,
                     row_start, partner, first, col_start, col_pair, pair_lam,
                     touching, pair_work, box_length, offset, gammadot, k_e, k_d, mu,
-                    tolerance, spheroid, capped, serial, force, torque):
+                    tolerance, spheroid, capped, blocks, force, torque):
     """Forces and torques on every particle. Returns solver iterations.
 
-    ``serial`` (for one thread) scatters the pairs in a single pass;
-    otherwise pair terms are computed in parallel into ``pair_work`` (with
-    ``touching``) and summed per particle. Both give bit-identical results.
+    The particles are cut into ``blocks`` (one per thread; see
+    ``engine.forces``): pairs crossing blocks first, in parallel, into
+    ``pair_work`` and ``touching``, then each block's totals. The result does
+    not depend on ``blocks``.
 
     ``spheroid`` and ``capped`` are compiled as literals: one machine-code
     variant per combination, with the other branches removed."""
     spheroid, capped = literally(spheroid), literally(capped)
     if spheroid:
         symmetry_axes(quat, axis)
-    if serial:
-        return scatter_pair_forces(first, partner, pos, vel, omega, axis, semi_major,
-                                   semi_minor, pair_lam, box_length, offset, gammadot,
-                                   k_e, k_d, mu, tolerance, spheroid, capped, force,
-                                   torque)
-    iterations = pair_forces(first, partner, pos, vel, omega, axis, semi_major,
-                             semi_minor, pair_lam, box_length, offset, gammadot, k_e,
-                             k_d, mu, tolerance, spheroid, capped, touching, pair_work[0],
-                             pair_work[1], pair_work[2])
-    sum_pair_forces(row_start, col_start, col_pair, touching, pair_work[0], pair_work[1],
-                    pair_work[2], force, torque)
+    iterations = 0
+    if blocks > 1:
+        iterations += cross_block_pair_forces(
+            first, partner, pos, vel, omega, axis, semi_major, semi_minor, pair_lam,
+            box_length, offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
+            blocks, touching, pair_work[0], pair_work[1], pair_work[2])
+    iterations += sum_pair_forces(first, partner, row_start, col_start, col_pair, pos, vel,
+                                  omega, axis, semi_major, semi_minor, pair_lam,
+                                  box_length, offset, gammadot, k_e, k_d, mu, tolerance,
+                                  spheroid, capped, blocks, touching, pair_work[0],
+                                  pair_work[1], pair_work[2], force, torque)
     return iterations
 
 
@@ -267,7 +268,7 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             inertia_transverse, semi_major, semi_minor, row_start, partner, first,
             col_start, col_pair, pair_lam, touching, pair_work, particle_work,
             body_rates, build_pos, strain_since_build, skin, rebuild_margin, box_length,
-            offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, heun, serial):
+            offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, heun, blocks):
     """Advance up to ``max_steps`` steps; stop early once the neighbour list
     must be rebuilt.
 
@@ -281,7 +282,8 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
 
     ``spheroid``, ``capped`` and ``heun`` are compiled as literals, so a
     scene runs a kernel that contains only the effects it calls for;
-    ``serial`` picks the one-thread force path (``evaluate_forces``).
+    ``blocks`` is the number of particle blocks of the force sum (one per
+    thread; see ``evaluate_forces``).
     """
     spheroid, capped, heun = literally(spheroid), literally(capped), literally(heun)
     axis = particle_work[0]
@@ -300,7 +302,7 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
                                           semi_minor, row_start, partner, first,
                                           col_start, col_pair, pair_lam, touching,
                                           pair_work, box_length, offset, gammadot, k_e,
-                                          k_d, mu, tolerance, spheroid, capped, serial,
+                                          k_d, mu, tolerance, spheroid, capped, blocks,
                                           force, torque)
             _heun_predict(dt, pos, vel, omega, quat, force, torque, mass,
                           inertia_axial, inertia_transverse, spheroid, pos_p, vel_p,
@@ -310,7 +312,7 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
                                           first, col_start, col_pair, pair_lam,
                                           touching, pair_work, box_length,
                                           offset_next, gammadot, k_e, k_d, mu,
-                                          tolerance, spheroid, capped, serial,
+                                          tolerance, spheroid, capped, blocks,
                                           force_p, torque_p)
             _heun_correct(dt, pos, vel, omega, quat, force, torque, force_p, torque_p,
                           mass, inertia_axial, inertia_transverse, spheroid, vel_p,
@@ -324,7 +326,7 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
                                           col_start, col_pair, pair_lam, touching,
                                           pair_work, box_length, offset_next, gammadot,
                                           k_e, k_d, mu, tolerance, spheroid, capped,
-                                          serial, force, torque)
+                                          blocks, force, torque)
             _verlet_second_half(dt, vel, omega, quat, force, torque, mass,
                                 inertia_axial, inertia_transverse, spheroid,
                                 body_rates)

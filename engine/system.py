@@ -139,7 +139,7 @@ class System:
                     scene.skin, REBUILD_MARGIN_FRACTION * scene.skin, self.box_length,
                     self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
                     scene.contact_tolerance, not scene.is_sphere, scene.capped,
-                    scene.integrator == "heun", numba.get_num_threads() == 1)
+                    scene.integrator == "heun", numba.get_num_threads())
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
             self.step += done
@@ -204,7 +204,7 @@ class System:
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
             self.row_start, self.partner, self.scene.N)
-        # Scratch of the multi-threaded force path (see integrate.evaluate_forces).
+        # Terms of pairs that cross thread blocks (see integrate.evaluate_forces).
         self._touching = np.zeros(self.partner.shape[0], dtype=np.bool_)
         self._pair_work = np.zeros((3, self.partner.shape[0], 3))
 
@@ -216,9 +216,9 @@ class System:
             integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat,
             self._particle_work[0], p.semi_major, p.semi_minor, self.row_start,
             self.partner, self._first, self._col_start, self._col_pair, self.pair_lam,
-            self._touching, self._pair_work, self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d,
-            scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped,
-            numba.get_num_threads() == 1, self.force, self.torque)
+            self._touching, self._pair_work, self.box_length, self.offset,
+            scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped,
+            numba.get_num_threads(), self.force, self.torque)
         return self.force, self.torque
 
     # -- readouts ----------------------------------------------------------------

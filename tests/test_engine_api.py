@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from engine import Scene, System
-from engine import integrate
+from engine import integrate, specialise
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
 SPHEROIDS = Scene(N=128, alpha=1.5, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -33,6 +33,36 @@ def test_same_seed_same_trajectory_any_thread_count(scene):
     two = _run(scene, 300, min(2, numba.config.NUMBA_NUM_THREADS))
     for name in ("pos", "vel", "omega", "quat"):
         assert np.array_equal(getattr(one, name), getattr(two, name)), name
+
+
+@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS.replace(mu=0.1)],
+                         ids=["spheres", "capped spheroids"])
+def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
+    """The force sum cuts the particles into blocks (one per thread): forces,
+    torques and warm starts are bit for bit the same for 1, 2, 3, 7 and N
+    blocks (N: every pair stored, then summed per particle)."""
+    system = _run(scene, 20, 1)
+    p = system.particles
+    results = []
+    for blocks in (1, 2, 3, 7, scene.N):
+        force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
+        lam = system.pair_lam.copy()
+        touching = np.zeros(system.pair_count(), dtype=np.bool_)
+        work = np.zeros((3, system.pair_count(), 3))
+        iterations = specialise.call(
+            integrate.evaluate_forces, system.pos, system.vel, system.omega, system.quat,
+            np.zeros((scene.N, 3)), p.semi_major, p.semi_minor, system.row_start,
+            system.partner, system._first, system._col_start, system._col_pair, lam,
+            touching, work, system.box_length, system.offset, scene.gammadot, scene.k_e,
+            scene.k_d, scene.mu, scene.contact_tolerance, not scene.is_sphere,
+            scene.capped, blocks, force, torque)
+        results.append((force, torque, lam, iterations))
+    assert np.abs(results[0][0]).max() > 0
+    for force, torque, lam, iterations in results[1:]:
+        assert np.array_equal(force, results[0][0])
+        assert np.array_equal(torque, results[0][1])
+        assert np.array_equal(lam, results[0][2])
+        assert iterations == results[0][3]
 
 
 def test_different_seed_different_start():

@@ -5,7 +5,7 @@ import pytest
 
 from engine import Scene, System
 from engine import measure
-from engine.forces import pair_forces
+from engine.forces import cross_block_pair_forces
 from engine.integrate import symmetry_axes
 
 
@@ -107,11 +107,12 @@ def test_spheroid_sample_matches_engine_pair_forces():
     lam_before = system.pair_lam.copy()
     sample = measure.Sampler(scene).sample(system)
     np.testing.assert_array_equal(system.pair_lam, lam_before)  # measuring changes nothing
-    pair_forces(system._first, system.partner, system.pos, system.vel, system.omega,
-                axis, p.semi_major, p.semi_minor, system.pair_lam.copy(),
-                system.box_length, system.offset, scene.gammadot, scene.k_e, scene.k_d,
-                scene.mu, scene.contact_tolerance, True, False,
-                np.zeros(npairs, dtype=np.bool_), work[0], work[1], work[2])
+    cross_block_pair_forces(system._first, system.partner, system.pos, system.vel,
+                            system.omega, axis, p.semi_major, p.semi_minor,
+                            system.pair_lam.copy(), system.box_length, system.offset,
+                            scene.gammadot, scene.k_e, scene.k_d, scene.mu,
+                            scene.contact_tolerance, True, False, scene.N,
+                            np.zeros(npairs, dtype=np.bool_), work[0], work[1], work[2])
     virial = np.zeros((3, 3))
     for k in range(npairs):
         r, _ = _minimum_image(system.pos, system._first[k], system.partner[k],
