@@ -5,12 +5,15 @@ A figure module has one function, ``draw(data) -> matplotlib Figure``, where
 the jamming densities. Figures only read these datasets.
 
 Visual language: shear rates coloured from low (dark) to high (light) on one
-log-scaled colour map in every figure; one marker per aspect ratio; panel
-letters (a), (b), ... above the axes (clear of the data); widths for a
-two-column paper; vector PDF plus PNG. Curves that are one per aspect ratio
-(not per rate) take ``alpha_color``. Extrapolated values: filled with error
-bars where the fit converged, open (and dotted fit curves) where it did not.
-A panel whose data the scale did not produce says so instead of failing.
+log-scaled colour map in every figure; one marker per aspect ratio, the same
+in every figure (spheres open circles, alpha = 1.02 squares, ...); dashed
+vertical lines at phi_J; panel letters (a), (b), ... above the axes (clear of
+the data); legends and printed values placed clear of the data; log axes that
+span less than a decade labelled in plain numbers; widths for a two-column
+paper; vector PDF plus PNG. Curves that are one per aspect ratio (not per
+rate) take ``alpha_color``. Extrapolated values: filled with error bars where
+the fit converged, open (and dotted fit curves) where it did not. A panel
+whose data the scale did not produce says so instead of failing.
 """
 import dataclasses
 import math
@@ -19,13 +22,18 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 import xarray as xr  # noqa: E402
 
 COLUMN_WIDTH = 3.4  # inches, one column of a two-column paper
 PAGE_WIDTH = 7.0
 RATE_CMAP = "viridis"
 MARKERS = ["o", "s", "^", "v", "D", "<", ">", "p", "h", "*", "X", "P"]
+SPHERE_MARKERSIZE = 7  # "big open circles" where spheres are the reference
+SPHERES_RATE = 1e-5  # the spheres' reference rate of FIGURES.md 4 and 10
 
 LABELS = {
     "gammadot": r"$\dot\gamma$",
@@ -123,9 +131,28 @@ def _index(alpha, alphas):
     return hits[0] if hits else 0
 
 
-def alpha_marker(alpha, alphas):
-    """Marker of an aspect ratio (its rank among ``alphas``)."""
-    return MARKERS[_index(alpha, alphas) % len(MARKERS)]
+def is_sphere(alpha):
+    return abs(float(alpha) - 1.0) < 1e-9
+
+
+def alpha_marker(alpha, alphas=()):
+    """Marker of an aspect ratio, the same in every figure: circles for the
+    spheres, then one per alpha > 1 by its rank among the ellipsoids of
+    ``alphas`` (1.02, the smallest studied, gets squares)."""
+    if is_sphere(alpha):
+        return MARKERS[0]
+    ellipsoids = [a for a in alphas if not is_sphere(a)]
+    return MARKERS[1 + _index(alpha, ellipsoids) % (len(MARKERS) - 1)]
+
+
+def alpha_style(alpha, alphas=(), big_spheres=False):
+    """Marker keywords of an aspect ratio: spheres open (big if asked)."""
+    style = {"marker": alpha_marker(alpha, alphas)}
+    if is_sphere(alpha):
+        style["mfc"] = "none"
+        if big_spheres:
+            style["ms"] = SPHERE_MARKERSIZE
+    return style
 
 
 def alpha_color(alpha, alphas):
@@ -133,10 +160,25 @@ def alpha_color(alpha, alphas):
     return f"C{_index(alpha, alphas) % 10}"
 
 
+def alpha_label(alpha):
+    return rf"$\alpha={alpha:.2f}$" + (" (spheres)" if is_sphere(alpha) else "")
+
+
 def rate_label(gammadot):
     mantissa, exponent = f"{gammadot:.0e}".split("e")
     return rf"$\dot\gamma={mantissa}\times10^{{{int(exponent)}}}$" if mantissa != "1" \
         else rf"$\dot\gamma=10^{{{int(exponent)}}}$"
+
+
+def key_handles(data, rates, alphas):
+    """Legend handles of the visual language itself: one coloured line per
+    shear rate of ``rates`` (coloured among all of ``data``), one black marker
+    per aspect ratio."""
+    handles = [Line2D([], [], color=rate_color(g, data.rates), lw=1.2, label=rate_label(g))
+               for g in rates]
+    handles += [Line2D([], [], color="k", ls="none", label=alpha_label(a),
+                       **alpha_style(a, alphas)) for a in alphas]
+    return handles
 
 
 def panels(count, columns=None, width=PAGE_WIDTH, aspect=0.8):
@@ -179,8 +221,9 @@ def errorbar(ax, x, ds, name, scale=None, **style):
 def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
                      scale_by_rate=False, labelled=True, **style):
     """One curve of ``name`` against phi for each shear rate (coloured on the
-    shared rate map, labelled by rate unless ``labelled`` is false); returns
-    whether anything was drawn."""
+    shared rate map, labelled by rate unless ``labelled`` is false, marked as
+    ``alpha`` unless ``style`` says otherwise); returns whether anything was
+    drawn."""
     ax.set_xlabel(LABELS["phi"])
     ax.set_ylabel(LABELS.get(name, name))
     drawn = False
@@ -192,15 +235,38 @@ def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
         sel = sel.sortby("phi")
         errorbar(ax, sel["phi"].values, sel, name, scale=(1 / g if scale_by_rate else None),
                  color=rate_color(g, data.rates),
-                 label=rate_label(g) if labelled else None, **style)
+                 label=rate_label(g) if labelled else None, **{**alpha_style(alpha), **style})
         drawn = True
     return drawn
 
 
-def phi_J_line(ax, data, alpha):
-    phi = data.phi_J_of(alpha)
-    if phi is not None:
-        ax.axvline(phi, color="0.3", ls="--", lw=0.8)
+def phi_J_line(ax, data, alpha, x=None):
+    """Dashed vertical line at phi_J(alpha) (or at ``x``)."""
+    x = data.phi_J_of(alpha) if x is None else x
+    if x is not None:
+        ax.axvline(x, color="0.3", ls="--", lw=0.8)
+
+
+def reference_line(ax, y, label):
+    """A horizontal reference value (dash-dotted, unlike fits that did not
+    converge, which are dotted)."""
+    ax.axhline(y, color="0.5", ls="-.", lw=0.8, label=label)
+
+
+def plot_spheres_reference(ax, data, name, phi_min):
+    """The spheres at one rate (SPHERES_RATE or the nearest run) as big open
+    black circles against phi >= phi_min; returns whether anything was drawn."""
+    rates = data.rates
+    if not rates.size:
+        return False
+    reference = rates[np.argmin(np.abs(np.log(rates / SPHERES_RATE)))]
+    spheres = data.select(alpha=1.0, gammadot=reference).sortby("phi")
+    spheres = spheres.isel(run=np.flatnonzero(spheres["phi"].values >= phi_min - 1e-12))
+    if not has(spheres, name):
+        return False
+    errorbar(ax, spheres["phi"].values, spheres, name, color="k", ls="none",
+             label="spheres, " + rate_label(reference), **alpha_style(1.0, big_spheres=True))
+    return True
 
 
 def plot_against_rate(ax, data, name, alpha, phi, scale=None, N=None, **style):
@@ -219,6 +285,30 @@ def plot_against_rate(ax, data, name, alpha, phi, scale=None, N=None, **style):
     g = sel["gammadot"].values
     errorbar(ax, g, sel, name, scale=None if scale is None else scale(g), **style)
     return True
+
+
+def rate_curves(ax, data, name, alphas, phi_of=None, label=None, N=None, sign=1.0,
+                per_rate=False, big_spheres=False, fits=False, **style):
+    """``sign * name`` (divided by gammadot if ``per_rate``) against gammadot,
+    one curve per aspect ratio in ``alphas`` (its colour and marker) at the
+    density ``phi_of(alpha)`` (default phi_J(alpha)), labelled
+    ``label(alpha, phi)``; with ``fits`` each with its fit Q0 + a gammadot^b.
+    Returns the list of (alpha, fit or None) drawn."""
+    phi_of = phi_of or data.phi_J_of
+    every = sorted(set(float(a) for a in data.runs["alpha"].values) | set(alphas))
+    drawn = []
+    for alpha in alphas:
+        phi = phi_of(alpha)
+        color = alpha_color(alpha, every)
+        text = None if label is None or phi is None else label(alpha, phi)
+        if plot_against_rate(ax, data, name, alpha, phi, N=N,
+                             scale=lambda g: sign / g if per_rate else sign * np.ones_like(g),
+                             color=color, label=text,
+                             **{**alpha_style(alpha, every, big_spheres), **style}):
+            fit = fit_curve(ax, data, name, alpha, phi, N=N, sign=sign, color=color) \
+                if fits else None
+            drawn.append((alpha, fit))
+    return drawn
 
 
 def extrapolation(data, name, alpha, phi, N=None, mu=math.inf):
@@ -273,10 +363,14 @@ def fit_curve(ax, data, name, alpha, phi, N=None, sign=1.0, print_value=False, *
             ls="-" if fit["converged"] else ":", **style)
     if print_value:
         label = LABELS_0.get(name, name).strip("$")
-        text = (rf"${label} = {sign * fit['Q0']:.3g}\pm{fit['Q0_err']:.1g}$"
-                if fit["converged"] else rf"${label}$: fit not converged")
-        ax.text(0.05, 0.08, text, transform=ax.transAxes, fontsize=7)
+        note(ax, rf"${label} = {sign * fit['Q0']:.3g}\pm{fit['Q0_err']:.1g}$"
+             if fit["converged"] else rf"${label}$: fit not converged")
     return fit
+
+
+def unconverged_handle():
+    """Legend entry for the dotted fit curves of fits that did not converge."""
+    return Line2D([], [], color="0.3", ls=":", lw=0.8, label="fit not converged")
 
 
 def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
@@ -326,7 +420,123 @@ def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
     return int((~ok).sum())
 
 
+def _data_points(ax):
+    """Display coordinates of the data of a panel: the vertices of its data
+    lines (densified along drawn segments) and of its error bars."""
+    def display(xy):
+        with np.errstate(all="ignore"):
+            return ax.transData.transform(np.asarray(xy, dtype=float).reshape(-1, 2))
+
+    points = []
+    for line in ax.lines:
+        if line.get_transform() is not ax.transData:  # axvline, axhline
+            continue
+        xy = display(line.get_xydata())
+        if len(xy) > 1 and line.get_linestyle() not in ("None", "none", ""):
+            t = np.linspace(0, 1, 12)[:, None, None]
+            xy = (xy[:-1] + t * (xy[1:] - xy[:-1])).reshape(-1, 2)
+        points.append(xy)
+    for coll in ax.collections:
+        if isinstance(coll, LineCollection):
+            points += [display(seg) for seg in coll.get_segments()]
+    xy = np.concatenate(points) if points else np.empty((0, 2))
+    return xy[np.isfinite(xy).all(axis=1)]
+
+
+def _covers(ax, artist):
+    """How many data points of the panel lie under ``artist``."""
+    ax.figure.draw_without_rendering()
+    box = artist.get_window_extent().padded(2)
+    xy = _data_points(ax)
+    return int(((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1) &
+                (xy[:, 1] >= box.y0) & (xy[:, 1] <= box.y1)).sum())
+
+
+def _raise_top(ax, bottom):
+    """Raise the top of the y range so that the data end below ``bottom``
+    (axes fraction)."""
+    xy = _data_points(ax)
+    if not xy.size:
+        return
+    top = ax.transAxes.inverted().transform(xy)[:, 1].max()
+    lo, hi = ax.get_ylim()
+    log = ax.get_yscale() == "log"
+    f = np.log10 if log else (lambda v: v)
+    lo_f, hi_f = f(lo), f(hi)
+    data_top = lo_f + top * (hi_f - lo_f)
+    new = lo_f + (data_top - lo_f) / max(bottom - 0.04, 0.3)
+    if new > hi_f:
+        ax.set_ylim(lo, 10 ** new if log else new)
+
+
+def _fraction(ax, artist):
+    """The extent of ``artist`` in axes fractions: (x0, y0), (x1, y1)."""
+    ax.figure.draw_without_rendering()
+    return ax.transAxes.inverted().transform(artist.get_window_extent())
+
+
+def legend(ax, **kw):
+    """A legend inside the panel covering no data: where matplotlib finds
+    room, else across the top (two columns where they fit) with the y range
+    raised to make room, else beside the panel."""
+    leg = ax.legend(loc="best", **kw)
+    if not _covers(ax, leg):
+        return leg
+    for ncol in (2, 1):
+        leg.remove()
+        leg = ax.legend(loc="upper center", ncol=ncol, **kw)
+        (x0, bottom), (x1, _) = _fraction(ax, leg)
+        if x1 - x0 <= 1.0 and bottom >= 0.45:
+            _raise_top(ax, bottom)
+            return leg
+    leg.remove()
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)
+
+
+def note(ax, text):
+    """Print ``text`` (a value) on the panel, where it covers no data."""
+    for x, y, ha, va in ((0.04, 0.05, "left", "bottom"), (0.96, 0.95, "right", "top"),
+                         (0.04, 0.95, "left", "top"), (0.96, 0.05, "right", "bottom")):
+        artist = ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=7)
+        if not _covers(ax, artist):
+            return artist
+        artist.remove()
+    artist = ax.text(0.04, 0.95, text, transform=ax.transAxes, ha="left", va="top",
+                     fontsize=7)
+    _raise_top(ax, _fraction(ax, artist)[0, 1])
+    return artist
+
+
+class PlainLogFormatter(mticker.LogFormatterSciNotation):
+    """Labels of a log axis that spans less than about a decade: plain
+    numbers (0.02, 1.5) at the ticks matplotlib labels, not 2x10^-2."""
+
+    def __call__(self, x, pos=None):
+        return f"{x:.3g}" if super().__call__(x, pos) else ""
+
+
+def tidy_log_axes(fig):
+    """Plain-number labels on the log axes that span less than 1.5 decades
+    within 1e-3 .. 1e4 (elsewhere powers of ten read better); below half a
+    decade, where few of the log ticks fall in range, evenly chosen ticks."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() != "log":
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            if not (lo > 0 and np.log10(hi / lo) < 1.5 and lo >= 1e-3 and hi < 1e4):
+                continue
+            if np.log10(hi / lo) < 0.5:
+                axis.set_major_locator(mticker.MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
+                axis.set_major_formatter(mticker.FuncFormatter(lambda x, _: f"{x:.3g}"))
+                axis.set_minor_formatter(mticker.NullFormatter())
+            else:
+                axis.set_major_formatter(PlainLogFormatter(labelOnlyBase=False))
+                axis.set_minor_formatter(PlainLogFormatter(labelOnlyBase=False))
+
+
 def save(fig, pdf, png):
+    tidy_log_axes(fig)
     fig.savefig(pdf)
     fig.savefig(png)
     plt.close(fig)

@@ -1,10 +1,14 @@
 """Fig. 11: at phi_J(alpha), against gammadot, one curve per alpha with its
 fit Q0 + a gammadot^b (solid; dotted where the fit did not converge): W (a,
-alpha > 1), v/w (b), and -wz/gammadot from the large-N runs (c)."""
+alpha > 1), v/w (b), and -wz/gammadot from the large-N runs (c), with the
+spheres' value 1/2 as a dotted reference; one legend for the figure."""
 import numpy as np
 
-from .common import (alpha_color, alpha_marker, fit_curve, no_data, panels,
-                     plot_against_rate)
+from .common import no_data, note, panels, rate_curves, reference_line, unconverged_handle
+
+
+def _label(alpha):
+    return rf"$\alpha={alpha:g}$"
 
 
 def draw(data):
@@ -13,23 +17,28 @@ def draw(data):
     N_small, N_large = (int(N_values.min()), int(N_values.max())) if N_values.size \
         else (0, 0)
     alphas = sorted(float(x) for x in np.unique(data.runs["alpha"].values))
+    handles, unconverged = {}, False
     for ax, name, N, sign, subset in (
             (a, "W", N_small, 1, [x for x in alphas if x > 1]),
             (b, "v_over_w", N_small, 1, alphas),
             (c, "wz_over_gammadot", N_large, -1, alphas)):
-        drawn = False
-        for alpha in subset:
-            phi = data.phi_J_of(alpha)
-            color = alpha_color(alpha, alphas)
-            if plot_against_rate(ax, data, name, alpha, phi, N=N,
-                                 scale=(lambda g: -np.ones_like(g)) if sign < 0 else None,
-                                 marker=alpha_marker(alpha, alphas), color=color, ls="none",
-                                 label=rf"$\alpha={alpha:g}$"):
-                fit_curve(ax, data, name, alpha, phi, N=N, sign=sign, color=color)
-                drawn = True
-        if drawn:
-            ax.legend(loc="best", title=f"$N={N}$" if name.startswith("wz") else None,
-                      title_fontsize=6.5)
-        else:
-            no_data(ax, f"{name} at phi_J" + (f", N={N}" if name.startswith("wz") else ""))
+        drawn = rate_curves(ax, data, name, subset, N=N, sign=sign, fits=True, ls="none",
+                            label=lambda alpha, phi: _label(alpha))
+        large = name.startswith("wz")
+        if not drawn:
+            no_data(ax, f"{name} at phi_J" + (f", N={N}" if large else ""))
+            continue
+        if large:
+            reference_line(ax, 0.5, "spheres: 1/2")
+            note(ax, f"$N={N}$")
+        unconverged |= any(fit is not None and not fit["converged"] for _, fit in drawn)
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    if handles:
+        alpha_first = [_label(x) for x in alphas if _label(x) in handles]
+        alpha_first += [k for k in handles if k not in alpha_first]
+        fig.legend([handles[k] for k in alpha_first] +
+                   ([unconverged_handle()] if unconverged else []),
+                   alpha_first + (["fit not converged"] if unconverged else []),
+                   loc="outside right upper")
     return fig

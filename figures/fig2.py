@@ -1,8 +1,10 @@
 """Fig. 2: shear viscosity sigma/gammadot (log y) against phi (a) and against
-phi/phi_J(alpha) (b), for alpha = 1.00 (open) and 1.02 (filled) at three shear
-rates spanning the range."""
-from .common import (LABELS, alpha_marker, errorbar, has, no_data, panels, rate_color,
-                     rate_label)
+phi/phi_J(alpha) (b), for alpha = 1.00 (open circles) and 1.02 (filled
+squares) at three shear rates spanning the range; dashed lines at phi_J (a)
+and at phi/phi_J = 1 (b); one key below the panels: colour = rate, marker =
+alpha."""
+from .common import (LABELS, alpha_style, errorbar, has, key_handles, no_data, panels,
+                     phi_J_line, rate_color)
 
 ALPHAS = (1.0, 1.02)
 
@@ -18,14 +20,16 @@ def draw(data):
             sel = data.select(alpha=alpha, gammadot=g).sortby("phi")
             if not has(sel, "eta"):
                 continue
-            style = dict(color=rate_color(g, rates), marker=alpha_marker(alpha, ALPHAS),
-                         mfc="none" if alpha == 1.0 else None, ls="-", lw=0.8)
-            label = rf"$\alpha={alpha:.2f}$, " + rate_label(g)
-            errorbar(a, sel["phi"].values, sel, "eta", label=label, **style)
+            style = dict(color=rate_color(g, rates), ls="-", lw=0.8,
+                         **alpha_style(alpha, ALPHAS))
+            errorbar(a, sel["phi"].values, sel, "eta", **style)
             drawn_a = True
             if phi_J is not None:
                 errorbar(b, sel["phi"].values / phi_J, sel, "eta", **style)
                 drawn_b = True
+        phi_J_line(a, data, alpha)
+    if drawn_b:
+        phi_J_line(b, data, None, x=1.0)
     for ax in (a, b):
         ax.set_yscale("log")
         ax.set_ylabel(LABELS["eta"])
@@ -36,6 +40,6 @@ def draw(data):
     a.set_xlabel(LABELS["phi"])
     b.set_xlabel(r"$\phi/\phi_J(\alpha)$")
     if drawn_a:  # below the panels, clear of the data
-        handles, labels = a.get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=6)
+        handles = key_handles(data, spanning, ALPHAS)
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles))
     return fig

@@ -1,26 +1,26 @@
 """Fig. 3: v/w against phi for spheres (a) and alpha = 1.02 (b), dashed lines
 at the respective phi_J; v/w at phi_J(1.02) against gammadot with its fit and
-[v/w]0 (c); W against phi at alpha = 1.02, with the legend of shear rates (d)."""
-from .common import (fit_curve, no_data, panels, phi_J_line, plot_against_phi,
-                     plot_against_rate)
+[v/w]0 printed (c); W against phi at alpha = 1.02, with the legend of shear
+rates (d)."""
+from .common import (alpha_style, fit_curve, legend, no_data, panels, phi_J_line,
+                     plot_against_phi, plot_against_rate)
 
 
 def draw(data):
     fig, (a, b, c, d) = panels(4, columns=2, aspect=0.75)
     rates = data.rates
     for ax, alpha in ((a, 1.0), (b, 1.02)):
-        if not plot_against_phi(ax, data, "v_over_w", alpha, rates, marker="o", ls="-",
-                                lw=0.8):
+        if not plot_against_phi(ax, data, "v_over_w", alpha, rates, ls="-", lw=0.8):
             no_data(ax, f"v/w at alpha {alpha:.2f}")
         phi_J_line(ax, data, alpha)
     phi_J = data.phi_J_of(1.02)
-    if not plot_against_rate(c, data, "v_over_w", 1.02, phi_J, marker="o", ls="none",
-                             color="k"):
+    if not plot_against_rate(c, data, "v_over_w", 1.02, phi_J, ls="none", color="k",
+                             **alpha_style(1.02)):
         no_data(c, "v/w at phi_J(1.02)")
     else:
         fit_curve(c, data, "v_over_w", 1.02, phi_J, print_value=True, color="C3")
-    if plot_against_phi(d, data, "W", 1.02, rates, marker="o", ls="-", lw=0.8):
-        d.legend(loc="best")
+    if plot_against_phi(d, data, "W", 1.02, rates, ls="-", lw=0.8):
+        legend(d)
     else:
         no_data(d, "W at alpha 1.02")
     phi_J_line(d, data, 1.02)

@@ -4,7 +4,8 @@ with the spheres' value 1/2 as a dotted reference. Filled points with error
 bars: converged fits; open points: fits that did not converge."""
 import numpy as np
 
-from .common import LABELS, LABELS_0, extrapolation, no_data, panels, plot_extrapolated
+from .common import (LABELS, LABELS_0, extrapolation, legend, no_data, panels,
+                     plot_extrapolated, reference_line)
 
 
 def _fits(data, name, alphas):
@@ -29,7 +30,7 @@ def draw(data):
     fig, (a, b, c, d) = panels(4, columns=2, aspect=0.75)
     alphas = sorted(float(x) for x in np.unique(data.runs["alpha"].values))
     ellipsoids = [x for x in alphas if x > 1]
-    d.axhline(0.5, color="0.4", ls=":", lw=0.8, label="spheres: 1/2")
+    reference_line(d, 0.5, "spheres: 1/2")
     unconverged = 0
     for ax, name, sign, subset, reference in ((a, "W", 1, ellipsoids, None),
                                               (b, "v_over_w", 1, alphas, None),
@@ -51,13 +52,13 @@ def draw(data):
                                              label=LABELS_0[name])
             drawn = True
     if drawn:
-        c.legend(loc="best")
+        legend(c)
     else:
         no_data(c, "extrapolated fractions")
     _span(c, ellipsoids)
     if unconverged:
         d.plot([], [], "ko", mfc="none", ls="none", label="open: fit not converged")
-    d.legend(loc="best")
+    legend(d)
     c.set_xlabel(LABELS["alpha"])
     c.set_ylabel(r"fraction of $\langle v_C^2\rangle$ at $\dot\gamma\to0$")
     return fig

@@ -1,26 +1,20 @@
 """Fig. 9: vC/gammadot against gammadot (log-log) for spheres and
 alpha = 1.02 at their respective phi_J (a) and at phi = 0.648 for both (b)."""
-from .common import LABELS, alpha_color, no_data, panels, plot_against_rate
+from .common import LABELS, alpha_label, legend, no_data, panels, rate_curves
 
-ALPHAS = ((1.0, "o", "none"), (1.02, "s", None))
+ALPHAS = (1.0, 1.02)
+PHI_B = 0.648
 
 
 def draw(data):
     fig, (a, b) = panels(2)
-    alphas = [x for x, _, _ in ALPHAS]
-    for ax, fixed in ((a, None), (b, 0.648)):
-        drawn = False
-        for alpha, marker, face in ALPHAS:
-            phi = fixed if fixed is not None else data.phi_J_of(alpha)
-            drawn |= plot_against_rate(ax, data, "vC_over_gammadot", alpha, phi,
-                                       marker=marker, mfc=face, ls="-", lw=0.8,
-                                       color=alpha_color(alpha, alphas),
-                                       label=rf"$\alpha={alpha:.2f}$, $\phi={phi:.3f}$"
-                                       if phi is not None else None)
-        ax.set_ylabel(LABELS["vC_over_gammadot"])
+    for ax, phi_of in ((a, None), (b, lambda alpha: PHI_B)):
+        drawn = rate_curves(ax, data, "vC_over_gammadot", ALPHAS, phi_of=phi_of, ls="-",
+                            lw=0.8, label=lambda alpha, phi: alpha_label(alpha) +
+                            rf", $\phi={phi:.3f}$")
         ax.set_yscale("log")
         if drawn:
-            ax.legend(loc="best")
+            legend(ax)
         else:
-            no_data(ax, "vC at " + ("phi_J" if fixed is None else f"phi {fixed}"))
+            no_data(ax, "vC at " + ("phi_J" if phi_of is None else f"phi {PHI_B}"))
     return fig

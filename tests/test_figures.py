@@ -225,11 +225,11 @@ def _points(ax):
 def test_fig6_d_minus_wz_with_the_spheres_reference(data):
     fig = draw("fig6", data)
     d = visible_axes(fig)[3]
-    reference = [line for line in d.lines if line.get_linestyle() == ":"
+    reference = [line for line in d.lines if line.get_linestyle() == "-."
                  and np.allclose(line.get_ydata(), 0.5)]
     x, y = _points(d)
     plt.close(fig)
-    assert reference, "dotted line at the spheres' value 1/2"
+    assert reference, "dash-dotted line at the spheres' value 1/2"
     for alpha in ALPHAS:  # plotted as -[wz/gammadot]0, positive
         assert np.isclose(y[np.isclose(x, alpha)], -q0("wz_over_gammadot", alpha, 0)).any()
 
@@ -324,3 +324,127 @@ def test_command_line_unknown_figure(tmp_path):
                              "--extrapolations", "e.nc", "--pdf", "a.pdf", "--png", "a.png"],
                             capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert result.returncode == 2 and "fig99" in result.stderr
+
+
+def _vertical_lines(ax):
+    return [line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == "--"
+            and len(line.get_xdata()) and np.ptp(line.get_xdata()) == 0]
+
+
+@pytest.mark.parametrize("name, panel, alphas", [
+    ("fig2", 0, (1.0, 1.02)), ("fig3", 3, (1.02,)), ("fig4", 0, (1.02,)),
+    ("fig4", 2, (1.02,)), ("fig7", 0, (1.02,)), ("fig10", 0, (1.02,))])
+def test_phi_J_lines_on_density_axes(name, panel, alphas, data):
+    fig = draw(name, data)
+    lines = _vertical_lines(visible_axes(fig)[panel])
+    plt.close(fig)
+    for alpha in alphas:
+        assert np.isclose(lines, PHI_J[alpha]).any(), (name, panel, alpha)
+
+
+def test_fig2_b_line_at_phi_over_phi_J_one_and_a_key_of_rates_and_alphas(data):
+    fig = draw("fig2", data)
+    b = visible_axes(fig)[1]
+    lines = _vertical_lines(b)
+    labels = _legend_texts(fig.legends[0])
+    plt.close(fig)
+    assert np.isclose(lines, 1.0).any()
+    assert sum(r"\dot\gamma" in label for label in labels) == 3  # spanning rates
+    assert sum(r"\alpha" in label for label in labels) == 2
+
+
+def _markers(ax):
+    """(marker, face colour) of every data line of a panel that has markers."""
+    return {(line.get_marker(), str(line.get_markerfacecolor())) for line in ax.lines
+            if line.get_marker() not in (None, "None", "none", "", "_")}
+
+
+@pytest.mark.parametrize("name, panel, expected", [
+    ("fig3", 0, {"o"}), ("fig3", 1, {"s"}), ("fig3", 2, {"s"}), ("fig3", 3, {"s"}),
+    ("fig7", 0, {"s"}), ("fig10", 0, {"s", "o"})])  # fig10: spheres as the reference
+def test_one_marker_per_aspect_ratio(name, panel, expected, data):
+    """Spheres circles, alpha = 1.02 squares, in every figure."""
+    fig = draw(name, data)
+    markers = {m for m, _ in _markers(visible_axes(fig)[panel])}
+    plt.close(fig)
+    assert markers == expected
+
+
+@pytest.mark.parametrize("name", ["fig8", "fig9"])
+def test_spheres_open_circles_ellipsoids_squares(name, data):
+    fig = draw(name, data)
+    for ax in visible_axes(fig):
+        lines = {label: handle.lines[0]
+                 for handle, label in zip(*ax.get_legend_handles_labels())}
+        spheres = [v for k, v in lines.items() if "spheres" in k]
+        ellipsoids = [v for k, v in lines.items() if "1.02" in k]
+        assert spheres and spheres[0].get_marker() == "o"
+        assert spheres[0].get_markerfacecolor() == "none"
+        assert ellipsoids and ellipsoids[0].get_marker() == "s"
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED, key=lambda n: int(n[3:])))
+def test_legends_and_printed_values_cover_no_data(name, data):
+    from figures.common import _covers
+
+    fig = draw(name, data)
+    try:
+        for k, ax in enumerate(visible_axes(fig)):
+            legend = ax.get_legend()
+            if legend is not None and legend.get_bbox_to_anchor() is ax.bbox:
+                assert _covers(ax, legend) == 0, (name, k)
+            for text in ax.texts:
+                assert _covers(ax, text) == 0, (name, k, text.get_text())
+    finally:
+        plt.close(fig)
+
+
+def test_fig3_c_says_when_the_fit_did_not_converge():
+    fig = draw("fig3", FigureData(*synthetic(unconverged=[("v_over_w", 1.02)])))
+    c = visible_axes(fig)[2]
+    text = texts(c)
+    dotted = [line for line in c.lines if line.get_linestyle() == ":"]
+    plt.close(fig)
+    assert r"[v/\omega]_0" in text and "not converged" in text and dotted
+
+
+def test_fig5_b_configured_open_determined_with_error_bars(data):
+    fig = draw("fig5", data)
+    b = visible_axes(fig)[1]
+    labels = _legend_texts(b.get_legend())
+    opened = [line for line in b.lines if line.get_label() == "configured"]
+    plt.close(fig)
+    assert "configured" in labels and any("q" in label for label in labels)
+    assert np.allclose(opened[0].get_xdata(), [1.0, 1.02])
+
+
+def test_fig11_one_legend_with_alphas_reference_and_unconverged():
+    fig = draw("fig11", FigureData(*synthetic(unconverged=[("W", 1.5)])))
+    axes = visible_axes(fig)
+    labels = _legend_texts(fig.legends[0]) if fig.legends else []
+    reference = [line for line in axes[2].lines if line.get_linestyle() == "-."
+                 and np.allclose(line.get_ydata(), 0.5)]
+    n_text = texts(axes[2])
+    plt.close(fig)
+    assert all(ax.get_legend() is None for ax in axes)
+    assert [label for label in labels if r"\alpha" in label] == \
+        [rf"$\alpha={a:g}$" for a in ALPHAS]
+    assert "fit not converged" in labels and "spheres: 1/2" in labels
+    assert reference and f"N={N_LARGE}" in n_text
+
+
+def test_narrow_log_axes_get_plain_labels(tmp_path):
+    """Less than half a decade: evenly chosen plain ticks; about a decade:
+    plain numbers at the log ticks; several decades: powers of ten."""
+    from figures.common import PlainLogFormatter, save
+
+    fig, (narrow, decade, wide) = plt.subplots(1, 3)
+    for ax, top in ((narrow, 1.5), (decade, 8.0), (wide, 1e4)):
+        ax.loglog([1e-3, 1e-2], [1.0, top], "o")
+    save(fig, tmp_path / "f.pdf", tmp_path / "f.png")
+    narrow_labels = [narrow.yaxis.get_major_formatter()(y) for y in narrow.get_yticks()]
+    assert len([t for t in narrow_labels if t]) >= 3
+    assert not any("^" in t or r"\times" in t for t in narrow_labels)
+    assert isinstance(decade.yaxis.get_major_formatter(), PlainLogFormatter)
+    assert not isinstance(wide.yaxis.get_major_formatter(), PlainLogFormatter)
