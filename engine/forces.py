@@ -204,8 +204,11 @@ def _cross_block_pairs_in_range(pair_from, pair_to, first, partner, pos, vel, om
     return iterations_total
 
 
-#: Pairs per parallel task of ``cross_block_pair_forces``.
-PAIR_CHUNK = 1024
+#: ``cross_block_pair_forces`` deals the pairs out in runs of this many, in
+#: turn to ``CROSS_TASKS`` parallel tasks: the crossing pairs all sit in the
+#: rows of the earlier blocks, so contiguous shares would be unbalanced.
+PAIR_RUN = 64
+CROSS_TASKS = 64
 
 
 @nb.njit(cache=True, parallel=True)
@@ -219,13 +222,15 @@ def cross_block_pair_forces(first, partner, pos, vel, omega, axis, semi_major,
     left as they were. With ``blocks = N`` every pair crosses. Returns the
     number of contact-solver iterations (0 for spheres)."""
     pairs = first.shape[0]
+    runs = (pairs + PAIR_RUN - 1) // PAIR_RUN
     iterations = 0
-    for chunk in nb.prange((pairs + PAIR_CHUNK - 1) // PAIR_CHUNK):
-        iterations += _cross_block_pairs_in_range(
-            chunk * PAIR_CHUNK, min(pairs, (chunk + 1) * PAIR_CHUNK), first, partner, pos,
-            vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
-            gammadot, k_e, k_d, mu, tolerance, spheroid, capped, blocks, touching,
-            pair_force, pair_torque_i, pair_torque_j)
+    for task in nb.prange(CROSS_TASKS):
+        for run in range(task, runs, CROSS_TASKS):
+            iterations += _cross_block_pairs_in_range(
+                run * PAIR_RUN, min(pairs, (run + 1) * PAIR_RUN), first, partner, pos,
+                vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
+                gammadot, k_e, k_d, mu, tolerance, spheroid, capped, blocks, touching,
+                pair_force, pair_torque_i, pair_torque_j)
     return iterations
 
 

@@ -27,12 +27,37 @@ FIRE_MIX_START = 0.1
 FIRE_MIX_DECAY = 0.99
 
 
+#: Thickness (in d_s) of the y and z slabs by which the initial positions are
+#: ordered (see ``spatial_order``).
+ORDER_SLAB = 2.0
+
+
+def spatial_order(pos, box_length):
+    """Indices that order positions by slab in ``y`` (the gradient
+    direction), then by slab in ``z``, then by ``x``.
+
+    Particles that are neighbours then sit close in memory, which keeps the
+    force loops in cache for large ``N``. Ordering by ``y`` first keeps that
+    locality under shear: the flow carries particles along ``x`` but they
+    leave their ``y`` slab only by slow non-affine motion.
+    """
+    slabs = max(1, int(box_length / ORDER_SLAB))
+    width = box_length / slabs
+    return np.lexsort((pos[:, 0], np.floor(pos[:, 2] / width),
+                       np.floor(pos[:, 1] / width)))
+
+
 def random_state(scene):
-    """Uniform random positions and orientations from the scene's seed."""
+    """Uniform random positions and orientations from the scene's seed; the
+    small particles (the first half) and the big ones are each numbered in
+    ``spatial_order``."""
     rng = np.random.default_rng(scene.seed)
     n = scene.N
-    state = {"pos": rng.uniform(0.0, scene.box_length, size=(n, 3)),
-             "vel": np.zeros((n, 3)), "omega": np.zeros((n, 3)),
+    pos = rng.uniform(0.0, scene.box_length, size=(n, 3))
+    half = n // 2
+    for part in (slice(0, half), slice(half, n)):
+        pos[part] = pos[part][spatial_order(pos[part], scene.box_length)]
+    state = {"pos": pos, "vel": np.zeros((n, 3)), "omega": np.zeros((n, 3)),
              "quat": random_quaternions(rng, n)}
     return state
 

@@ -48,7 +48,7 @@ class Scene:
     dt: float = 0.1
     integrator: str = "heun"
     contact_tolerance: float = 1e-10
-    skin: float = 0.3
+    skin: float = 0.2
     seed: int = 1
 
     def __post_init__(self):

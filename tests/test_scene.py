@@ -65,15 +65,15 @@ def test_scene_error_is_a_value_error():
 
 
 @pytest.mark.parametrize("N, alpha, phi", [
-    (8, 1.0, 0.6),      # L = 1.8, reach 2 * 0.7 + 0.3 = 1.7
+    (8, 1.0, 0.6),      # L = 1.8, reach 2 * 0.7 + 0.2 = 1.6
     (16, 1.0, 0.6),     # L = 2.4
-    (64, 2.5, 0.6),     # L = 4.7, long axes: reach 2 * 1.29 + 0.3 = 2.88
-    (8, 2.5, 0.05),     # L = 5.4 < 2 * 2.88
+    (64, 2.5, 0.6),     # L = 4.7, long axes: reach 2 * 1.29 + 0.2 = 2.78
+    (8, 2.5, 0.05),     # L = 5.4 < 2 * 2.78
 ])
 def test_box_too_small_for_neighbour_search(N, alpha, phi):
     """A box not longer than twice the neighbour reach ``2 a_big + skin`` is
     refused with a one-line message naming N."""
-    reach = 2.0 * 0.5 * 1.4 * alpha ** (2.0 / 3.0) + 0.3
+    reach = 2.0 * 0.5 * 1.4 * alpha ** (2.0 / 3.0) + Scene.__dataclass_fields__["skin"].default
     box = (N * math.pi * (1.0 + 1.4 ** 3) / (12.0 * phi)) ** (1.0 / 3.0)
     assert box <= 2.0 * reach      # the case is what it claims to be
     with pytest.raises(SceneError) as info:
@@ -85,8 +85,8 @@ def test_box_too_small_for_neighbour_search(N, alpha, phi):
 
 def test_box_limit_is_sharp():
     """Scenes just above the limit are accepted, just below refused."""
-    # For spheres the reach is 2 * 0.7 + 0.3 = 1.7: limit L = 3.4.
-    phi_limit = 8 * math.pi * (1.0 + 1.4 ** 3) / (12.0 * 3.4 ** 3)
+    # For spheres the reach is 2 * 0.7 + 0.2 = 1.6: limit L = 3.2.
+    phi_limit = 8 * math.pi * (1.0 + 1.4 ** 3) / (12.0 * 3.2 ** 3)
     Scene(N=8, phi=phi_limit * 0.999)
     with pytest.raises(SceneError):
         Scene(N=8, phi=phi_limit * 1.001)
