@@ -10,8 +10,9 @@ from .scene import SIZE_RATIO
 class Particles:
     """Structure of arrays, one entry per particle.
 
-    The first ``N/2`` particles are small (``d = 1``), the rest big
-    (``d = 1.4``). Mass is proportional to volume (``m = d^3``). Moments of
+    Even-numbered particles are small (``d = 1``), odd-numbered ones big
+    (``d = 1.4``), so that numbering particles along space (see
+    ``engine.prepare.random_state``) keeps both sizes everywhere. Mass is proportional to volume (``m = d^3``). Moments of
     inertia of a uniform solid spheroid about its centre, body frame (axis 1
     along the symmetry axis): ``I1 = 2 m b^2 / 5``, ``I2 = I3 = m (a^2 + b^2) / 5``.
     """
@@ -26,7 +27,7 @@ class Particles:
     @classmethod
     def of(cls, scene):
         n = scene.N
-        diameter = np.where(np.arange(n) < n // 2, 1.0, SIZE_RATIO)
+        diameter = np.where(np.arange(n) % 2 == 0, 1.0, SIZE_RATIO)
         a = 0.5 * diameter * scene.alpha ** (2.0 / 3.0)
         b = 0.5 * diameter * scene.alpha ** (-1.0 / 3.0)
         mass = diameter ** 3

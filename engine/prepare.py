@@ -48,15 +48,21 @@ def spatial_order(pos, box_length):
 
 
 def random_state(scene):
-    """Uniform random positions and orientations from the scene's seed; the
-    small particles (the first half) and the big ones are each numbered in
-    ``spatial_order``."""
+    """Uniform random positions and orientations from the scene's seed.
+
+    The positions are numbered in ``spatial_order`` and get random sizes
+    (half of them small): the small ones become particles 0, 2, 4, ... and
+    the big ones 1, 3, 5, ... in that order (``Particles``), so that nearby
+    particles have nearby numbers and the force sum's thread blocks are slabs
+    in ``y`` with few pairs between them."""
     rng = np.random.default_rng(scene.seed)
     n = scene.N
-    pos = rng.uniform(0.0, scene.box_length, size=(n, 3))
-    half = n // 2
-    for part in (slice(0, half), slice(half, n)):
-        pos[part] = pos[part][spatial_order(pos[part], scene.box_length)]
+    drawn = rng.uniform(0.0, scene.box_length, size=(n, 3))
+    drawn = drawn[spatial_order(drawn, scene.box_length)]
+    small = rng.permutation(n) < n // 2
+    pos = np.empty_like(drawn)
+    pos[0::2] = drawn[small]
+    pos[1::2] = drawn[~small]
     state = {"pos": pos, "vel": np.zeros((n, 3)), "omega": np.zeros((n, 3)),
              "quat": random_quaternions(rng, n)}
     return state

@@ -21,7 +21,8 @@ class Scene:
     """Everything that determines a run, besides its length.
 
     Attributes:
-        N: number of particles, even; half small (d = 1), half big (d = 1.4).
+        N: number of particles, even; half small (d = 1), half big (d = 1.4)
+            (even- and odd-numbered).
         alpha: aspect ratio ``d1/d2 >= 1`` of the prolate spheroids (1 = spheres).
         phi: packing fraction, in (0, 1).
         gammadot: shear rate in 1/t0 (0 = no shear).

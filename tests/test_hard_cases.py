@@ -34,6 +34,7 @@ from engine import Scene, System
 from engine.box import advance_offset, minimum_image
 from engine.contact import MAX_NEWTON_ITERATIONS, spheroid_contact
 from engine.measure import Sampler
+from engine.particles import Particles
 from engine.prepare import random_state, relax
 from engine.system import InstabilityError, MAX_STEP_FRACTION
 
@@ -272,9 +273,9 @@ def axis_quaternion(u):
     return q / np.linalg.norm(q)
 
 
-#: Pairs of the isolated-pair scene (particles 0-3 small, 4-7 big) and their
-#: intended scale factors.
-EDGE_PAIRS = [(0, 1), (2, 4), (3, 5), (6, 7)]
+#: Pairs of the isolated-pair scene (even-numbered particles small, odd big:
+#: small-small, small-big, big-big, small-big) and their intended scale factors.
+EDGE_PAIRS = [(0, 2), (4, 5), (1, 3), (6, 7)]
 EDGE_TARGETS = [1 - 1e-12, 1 + 1e-12, 1 - 1e-9, 1 + 1e-9]
 
 
@@ -290,7 +291,7 @@ def isolated_pairs(alpha, rng):
     axes = np.tile([1.0, 0.0, 0.0], (8, 1))
     pairs = []
     for (i, j), site, target in zip(EDGE_PAIRS, sites, EDGE_TARGETS):
-        d_i, d_j = (1.0 if i < 4 else 1.4), (1.0 if j < 4 else 1.4)
+        d_i, d_j = Particles.of(scene).diameter[[i, j]]
         if alpha == 1.0:
             # spheres: delta = |r| / (R_i + R_j), no solver
             pair = dict(r=random_unit(rng) * target * (d_i + d_j) / 2, ui=axes[i],
@@ -304,8 +305,8 @@ def isolated_pairs(alpha, rng):
         pairs.append(pair)
     if alpha == 1.0:
         # and one pair at delta = 1 exactly: small spheres one diameter apart
-        pos[0], pos[1] = [2.0, 2.0, 2.0], [3.0, 2.0, 2.0]
-        pairs[0]["r"] = pos[1] - pos[0]
+        pos[0], pos[2] = [2.0, 2.0, 2.0], [3.0, 2.0, 2.0]
+        pairs[0]["r"] = pos[2] - pos[0]
     state = {"pos": pos, "vel": np.zeros((8, 3)), "omega": np.zeros((8, 3)),
              "quat": np.array([axis_quaternion(u) for u in axes])}
     return scene, state, pairs
