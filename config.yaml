@@ -19,7 +19,9 @@ scales:
     N_large: 256
     dt: 0.1
     integrator: heun
-    contact_tolerance: 1.0e-10
+    # 1e-8: within the statistical error in both cost studies, 15 % cheaper
+    # than 1e-10 (README, the cost study).
+    contact_tolerance: 1.0e-8
     seed: 1
     warmup_strain: 0.02
     production_strain: 0.04
@@ -54,7 +56,9 @@ scales:
     N_large: 1024
     dt: 0.1
     integrator: heun
-    contact_tolerance: 1.0e-10
+    # 1e-8: within the statistical error in both cost studies, 15 % cheaper
+    # than 1e-10 (README, the cost study).
+    contact_tolerance: 1.0e-8
     seed: 1
     warmup_strain: 0.5
     production_strain: 1.0
