@@ -38,7 +38,8 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
     geometry: when the bounding spheres do not overlap ``delta = inf`` and the
     solve is skipped, and a spheroid solve stops as soon as it proves
     ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
-    warm-start ``lam`` for spheroids in contact.
+    warm-start ``lam`` whenever a spheroid solve runs to convergence (an
+    early exit keeps the old one).
     """
     i = first[k]
     j = partner[k]
