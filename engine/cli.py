@@ -32,11 +32,22 @@ def _positive_int(text):
     return value
 
 
+def _non_negative(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value >= 0.0 or math.isinf(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
 def _add_bench(subparsers):
     p = subparsers.add_parser(
         "bench", help="steady-state speed in particle-steps per second (JSON lines)",
         description="Prints one JSON line per scene with the steady-state speed in "
-                    "particle-steps per second (compilation and preparation excluded).")
+                    "particle-steps per second: each scene is sheared through a warm-up "
+                    "strain first (compilation, preparation and warm-up excluded).")
     p.add_argument("--alpha", type=float, action="append",
                    help="aspect ratio; repeat for several (default: 1.00, 1.02, 2.0)")
     p.add_argument("--N", type=int, default=1024, help="particles (default 1024)")
@@ -55,8 +66,12 @@ def _add_bench(subparsers):
                    help="numba threads (default: NUMBA_NUM_THREADS or all cores)")
     p.add_argument("--seconds", type=float, default=3.0,
                    help="minimum timed wall time per scene (default 3)")
+    p.add_argument("--warmup-strain", type=_non_negative, default=0.5,
+                   help="untimed strain before timing, to reach the sheared steady "
+                        "state (default 0.5; the relaxed start has far fewer "
+                        "contacts)")
     p.add_argument("--warmup-steps", type=int, default=200,
-                   help="untimed steps before timing (default 200)")
+                   help="at least this many untimed steps (default 200)")
     p.add_argument("--seed", type=int, default=1, help="seed of the initial state")
     p.set_defaults(handler=_run_bench)
 

@@ -145,45 +145,58 @@ def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image
 # pair's terms to both particles as it goes produces exactly that order (pairs
 # are listed by first member, so all pairs with first member below ``p`` come
 # before ``p``'s row). With threads, the particles are cut into contiguous
-# blocks, one per thread. Pairs within a block are done by that serial pass;
-# pairs that cross blocks are computed beforehand, in parallel, and stored;
-# each block starts its totals from the stored terms of the pairs that reach
-# it from earlier blocks, and adds the stored terms of its own crossing pairs
-# at their place in its rows. Every pair is computed once, and the result is
-# bit for bit the same for any number of blocks (``tests/test_engine_api.py``).
-# With one block per particle this is the classic two-pass scheme: every pair
-# stored, then summed per particle.
-
-
-@nb.njit(cache=True, inline="always")
-def block_start(block, blocks, n):
-    """First particle of ``block`` when ``n`` particles are cut into
-    ``blocks`` contiguous blocks: ``ceil(block n / blocks)``."""
-    return -((-block * n) // blocks)
+# blocks, one per thread (``block_plan``). Pairs within a block are done by
+# that serial pass; pairs that cross blocks are computed beforehand, in
+# parallel, and stored; each block starts its totals from the stored terms of
+# the pairs that reach it from earlier blocks, and adds the stored terms of its
+# own crossing pairs at their place in its rows. Every pair is computed once,
+# and the result is bit for bit the same for any cut into blocks
+# (``tests/test_engine_api.py``). With one block per particle this is the
+# classic two-pass scheme: every pair stored, then summed per particle.
+#
+# Once a block's serial pass has reached the end of particle ``p``'s row, no
+# later pair touches ``p``: its total is final, and the integrator may move it
+# at once (``engine.integrate`` does that block by block, in the same parallel
+# loop).
 
 
 @nb.njit(cache=True)
-def _cross_block_pairs_in_range(pair_from, pair_to, first, partner, pos, vel, omega, axis,
-                                semi_major, semi_minor, pair_lam, box_length, offset,
-                                gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                                blocks, touching, pair_force, pair_torque_i,
-                                pair_torque_j):
-    """``cross_block_pair_forces`` for the pairs ``pair_from .. pair_to - 1``
-    (a serial loop: as the body of a parallel loop it would pay numba's
-    reference counting on every pair)."""
-    n = pos.shape[0]
+def block_plan(first, partner, n, blocks):
+    """Cut ``n`` particles into ``blocks`` contiguous blocks of (nearly)
+    equal size. Returns ``(block_bounds, crossing)``: block ``b`` is
+    particles ``block_bounds[b] .. block_bounds[b+1] - 1``, and ``crossing``
+    lists, in increasing order, the pairs whose members lie in different
+    blocks."""
+    bounds = np.empty(blocks + 1, dtype=np.int64)
+    for b in range(blocks + 1):
+        bounds[b] = -((-b * n) // blocks)  # ceil(b n / blocks)
+    block_of = np.empty(n, dtype=np.int64)
+    for b in range(blocks):
+        block_of[bounds[b]:bounds[b + 1]] = b
+    count = 0
+    for k in range(first.shape[0]):
+        if block_of[first[k]] != block_of[partner[k]]:
+            count += 1
+    crossing = np.empty(count, dtype=np.int64)
+    count = 0
+    for k in range(first.shape[0]):
+        if block_of[first[k]] != block_of[partner[k]]:
+            crossing[count] = k
+            count += 1
+    return bounds, crossing
+
+
+@nb.njit(cache=True)
+def _listed_pair_forces(listed, first, partner, pos, vel, omega, axis, semi_major,
+                        semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d,
+                        mu, tolerance, spheroid, capped, touching, pair_force,
+                        pair_torque_i, pair_torque_j):
+    """``cross_block_pair_forces`` for the pairs ``listed`` (a serial loop: as
+    the body of a parallel loop it would pay numba's reference counting on
+    every pair)."""
     shear_velocity = gammadot * box_length
     iterations_total = 0
-    row = -1
-    row_block_start = row_block_end = 0
-    for k in range(pair_from, pair_to):
-        if first[k] != row:  # pairs come by first member: one division per row
-            row = first[k]
-            block = (row * blocks) // n
-            row_block_start = block_start(block, blocks, n)
-            row_block_end = block_start(block + 1, blocks, n)
-        if row_block_start <= partner[k] < row_block_end:
-            continue
+    for k in listed:
         (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
             k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
             offset, tolerance, spheroid)
@@ -205,47 +218,41 @@ def _cross_block_pairs_in_range(pair_from, pair_to, first, partner, pos, vel, om
     return iterations_total
 
 
-#: ``cross_block_pair_forces`` deals the pairs out in runs of this many, in
-#: turn to ``CROSS_TASKS`` parallel tasks: the crossing pairs all sit in the
-#: rows of the earlier blocks, so contiguous shares would be unbalanced.
-PAIR_RUN = 64
-CROSS_TASKS = 64
-
-
 @nb.njit(cache=True, parallel=True)
-def cross_block_pair_forces(first, partner, pos, vel, omega, axis, semi_major,
-                            semi_minor, pair_lam, box_length, offset, gammadot, k_e,
-                            k_d, mu, tolerance, spheroid, capped, blocks, touching,
+def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, axis,
+                            semi_major, semi_minor, pair_lam, box_length, offset,
+                            gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
                             pair_force, pair_torque_i, pair_torque_j):
-    """Terms of the pairs whose members lie in different blocks, in parallel:
-    ``touching[k]`` says whether pair ``k`` is in contact, and only then are
-    its force on ``i`` and torques on ``i`` and ``j`` written. Other pairs are
-    left as they were. With ``blocks = N`` every pair crosses. Returns the
-    number of contact-solver iterations (0 for spheres)."""
-    pairs = first.shape[0]
-    runs = (pairs + PAIR_RUN - 1) // PAIR_RUN
+    """Terms of the pairs listed in ``crossing`` (those whose members lie in
+    different blocks), in parallel, cut into ``shares`` tasks (one per
+    thread): ``touching[k]`` says whether pair ``k`` is in contact, and only
+    then are its force on ``i`` and torques on ``i`` and ``j`` written. Other
+    pairs are left as they were. Returns the number of contact-solver
+    iterations (0 for spheres)."""
+    count = crossing.shape[0]
     iterations = 0
-    for task in nb.prange(CROSS_TASKS):
-        for run in range(task, runs, CROSS_TASKS):
-            iterations += _cross_block_pairs_in_range(
-                run * PAIR_RUN, min(pairs, (run + 1) * PAIR_RUN), first, partner, pos,
-                vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
-                gammadot, k_e, k_d, mu, tolerance, spheroid, capped, blocks, touching,
-                pair_force, pair_torque_i, pair_torque_j)
+    # Contiguous shares of the list: one call each, equally many pairs.
+    for share in nb.prange(shares):
+        iterations += _listed_pair_forces(
+            crossing[(share * count) // shares:((share + 1) * count) // shares], first,
+            partner, pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
+            offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
+            pair_force, pair_torque_i, pair_torque_j)
     return iterations
 
 
 @nb.njit(cache=True)
-def block_forces(block, blocks, first, partner, row_start, col_start, col_pair, pos, vel,
-                 omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
+def block_forces(block, block_bounds, first, partner, row_start, col_start, col_pair,
+                 pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
                  gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
                  pair_force, pair_torque_i, pair_torque_j, force, torque):
-    """Totals of the particles of one block (see the comment above): the
-    stored terms of crossing pairs, and a serial pass over the block's own
-    pairs. Returns the solver iterations of that pass."""
-    n = pos.shape[0]
-    start = block_start(block, blocks, n)
-    end = block_start(block + 1, blocks, n)
+    """Totals of the particles of block ``block`` of ``block_bounds`` (see
+    the comment above): the stored terms of crossing pairs, and a serial pass
+    over the block's own pairs. Returns the solver iterations of that pass."""
+    # The bounds are read here, not passed in as two integers: that made
+    # numba's code for the pair loop twice as slow (measured, numba 0.68).
+    start = block_bounds[block]
+    end = block_bounds[block + 1]
     for p in range(start, end):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
@@ -304,20 +311,22 @@ def block_forces(block, blocks, first, partner, row_start, col_start, col_pair, 
 
 
 @nb.njit(cache=True, parallel=True)
-def sum_pair_forces(first, partner, row_start, col_start, col_pair, pos, vel, omega, axis,
-                    semi_major, semi_minor, pair_lam, box_length, offset, gammadot, k_e,
-                    k_d, mu, tolerance, spheroid, capped, blocks, touching, pair_force,
-                    pair_torque_i, pair_torque_j, force, torque):
+def sum_pair_forces(block_bounds, first, partner, row_start, col_start, col_pair, pos,
+                    vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
+                    offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
+                    touching, pair_force, pair_torque_i, pair_torque_j, force, torque):
     """Forces and torques on every particle, one block per parallel task,
-    after ``cross_block_pair_forces`` with the same ``blocks``. Returns the
-    solver iterations of the pairs within blocks."""
+    after ``cross_block_pair_forces`` with the crossing pairs of the same
+    ``block_bounds``. Returns the solver iterations of the pairs within
+    blocks."""
     iterations = 0
-    for block in nb.prange(blocks):
-        iterations += block_forces(block, blocks, first, partner, row_start, col_start,
-                                   col_pair, pos, vel, omega, axis, semi_major,
-                                   semi_minor, pair_lam, box_length, offset, gammadot,
-                                   k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                                   pair_force, pair_torque_i, pair_torque_j, force, torque)
+    for block in nb.prange(block_bounds.shape[0] - 1):
+        iterations += block_forces(block, block_bounds, first,
+                                   partner, row_start, col_start, col_pair, pos, vel,
+                                   omega, axis, semi_major, semi_minor, pair_lam,
+                                   box_length, offset, gammadot, k_e, k_d, mu, tolerance,
+                                   spheroid, capped, touching, pair_force, pair_torque_i,
+                                   pair_torque_j, force, torque)
     return iterations
 
 

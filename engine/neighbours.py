@@ -196,17 +196,22 @@ def carry_over(old_row_start, old_partner, old_values, new_row_start, new_partne
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def nonaffine_displacement_squared(i, pos, reference_pos, strain_since_build):
+    """``|r_i - r_i^0 - dgamma y_i^0 x|^2`` over unwrapped positions."""
+    dx = pos[i, 0] - reference_pos[i, 0] - strain_since_build * reference_pos[i, 1]
+    dy = pos[i, 1] - reference_pos[i, 1]
+    dz = pos[i, 2] - reference_pos[i, 2]
+    return dx * dx + dy * dy + dz * dz
+
+
 @nb.njit(cache=True)
 def max_nonaffine_displacement(pos, reference_pos, strain_since_build):
     """``max_i |r_i - r_i^0 - dgamma y_i^0 x|`` over unwrapped positions."""
     largest = 0.0
     for i in range(pos.shape[0]):
-        dx = pos[i, 0] - reference_pos[i, 0] - strain_since_build * reference_pos[i, 1]
-        dy = pos[i, 1] - reference_pos[i, 1]
-        dz = pos[i, 2] - reference_pos[i, 2]
-        d2 = dx * dx + dy * dy + dz * dz
-        if d2 > largest:
-            largest = d2
+        largest = max(largest, nonaffine_displacement_squared(i, pos, reference_pos,
+                                                              strain_since_build))
     return np.sqrt(largest)
 
 

@@ -13,13 +13,14 @@ everything a bit-for-bit continuation needs (neighbour list and warm starts
 included), and ``System(scene, state)`` restores it.
 """
 import math
+import time
 
 import numba
 import numpy as np
 
 from . import integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import elastic_energy
+from .forces import block_plan, elastic_energy
 from .particles import Particles
 from .scene import Scene
 
@@ -79,8 +80,11 @@ class System:
         self.strain_start = float(state.get("strain_start", 0.0))
         self.solver_iterations = 0
         self.force_evaluations = 0
+        #: Neighbour-list rebuilds by this object, and the wall time they took.
+        self.neighbour_rebuilds = 0
+        self.rebuild_seconds = 0.0
 
-        self._particle_work = np.zeros((5, n, 3))
+        self._particle_work = np.zeros((6, n, 3))
         self._body_rates = np.zeros((n if not scene.is_sphere else 0,
                                      integrate.BODY_RATE_COLUMNS))
         if "row_start" in state:
@@ -128,18 +132,20 @@ class System:
         p = self.particles
         remaining = int(steps)
         while remaining > 0:
+            block_bounds, crossing = self._thread_blocks()
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 specialise.call(
                     integrate.advance, remaining, scene.dt, self.pos, self.vel,
                     self.omega, self.quat, self.force, self.torque, p.mass, p.inertia_axial,
                     p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
                     self.partner, self._first, self._col_start, self._col_pair,
-                    self.pair_lam, self._touching, self._pair_work, self._particle_work,
-                    self._body_rates, self.build_pos, self.strain_since_build,
-                    scene.skin, REBUILD_MARGIN_FRACTION * scene.skin, self.box_length,
-                    self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
+                    block_bounds, crossing, self.pair_lam, self._touching,
+                    self._pair_work, self._particle_work, self._body_rates,
+                    self.build_pos, self.strain_since_build, scene.skin,
+                    REBUILD_MARGIN_FRACTION * scene.skin, self.box_length, self.offset,
+                    scene.gammadot, scene.k_e, scene.k_d, scene.mu,
                     scene.contact_tolerance, not scene.is_sphere, scene.capped,
-                    scene.integrator == "heun", numba.get_num_threads())
+                    scene.integrator == "heun")
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
             self.step += done
@@ -185,6 +191,7 @@ class System:
     def rebuild_neighbours(self):
         """Wrap positions into the box and rebuild the Verlet list, carrying the
         warm-start ``lam`` of pairs that stay listed."""
+        started = time.perf_counter()
         scene = self.scene
         wrap_positions(self.pos, self.vel, self.box_length, self.offset, scene.gammadot)
         row_start, partner = neighbours.build_pair_list(
@@ -200,6 +207,8 @@ class System:
         self.build_pos = self.pos.copy()
         self.strain_since_build = 0.0
         self._index_pairs()
+        self.neighbour_rebuilds += 1
+        self.rebuild_seconds += time.perf_counter() - started
 
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
@@ -207,18 +216,32 @@ class System:
         # Terms of pairs that cross thread blocks (see integrate.evaluate_forces).
         self._touching = np.zeros(self.partner.shape[0], dtype=np.bool_)
         self._pair_work = np.zeros((3, self.partner.shape[0], 3))
+        self._block_plans = {}
+
+    def _thread_blocks(self):
+        """``(block_bounds, crossing)`` of the force sum for the current
+        number of numba threads (``forces.block_plan``), made once per
+        neighbour list."""
+        blocks = min(numba.get_num_threads(), self.scene.N)
+        plan = self._block_plans.get(blocks)
+        if plan is None:
+            plan = block_plan(self._first, self.partner, self.scene.N, blocks)
+            self._block_plans[blocks] = plan
+        return plan
 
     def evaluate_forces(self):
         """Forces and torques at the current state, into ``force``/``torque``."""
         scene = self.scene
         p = self.particles
+        block_bounds, crossing = self._thread_blocks()
         self.solver_iterations += specialise.call(
             integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat,
             self._particle_work[0], p.semi_major, p.semi_minor, self.row_start,
-            self.partner, self._first, self._col_start, self._col_pair, self.pair_lam,
-            self._touching, self._pair_work, self.box_length, self.offset,
-            scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped,
-            numba.get_num_threads(), self.force, self.torque)
+            self.partner, self._first, self._col_start, self._col_pair, block_bounds,
+            crossing, self.pair_lam, self._touching, self._pair_work, self.box_length,
+            self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
+            scene.contact_tolerance, not scene.is_sphere, scene.capped, self.force,
+            self.torque)
         return self.force, self.torque
 
     # -- readouts ----------------------------------------------------------------

@@ -337,3 +337,63 @@ def test_quaternions_stay_normalised_under_shear(dense_starts, integrator):
     norms = np.linalg.norm(system.quat, axis=1)
     assert np.max(np.abs(norms - 1.0)) < 1e-12
     assert system.elastic_energy()[1] > 0
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("integrator", ["heun", "verlet"])
+def test_one_step_is_the_scheme_written_out(integrator, threads):
+    """One sheared step of ``advance`` (whose parallel loops compute each
+    block's forces and then move its particles) equals the scheme written out
+    in numpy around separate force evaluations, for spheres (where the
+    rotational update is ``omega += dt T / I``)."""
+    import numba
+
+    from engine.box import advance_offset
+
+    scene = Scene(N=128, phi=0.66, gammadot=1e-3, integrator=integrator, seed=4)
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System.create(scene)
+        system.advance_steps(30)  # moving, overlapping, sheared
+        start = copy_state(system.state())
+        system.advance_steps(1)
+        if system.step != start["step"] + 1 or "row_start" not in start:
+            pytest.fail("the step did not run")
+
+        def forces_at(pos, vel, omega, offset):
+            state = copy_state(start)
+            state.update(pos=pos, vel=vel, omega=omega, offset=offset)
+            del state["force"], state["torque"]  # evaluated by the constructor
+            other = System(scene, state)
+            return other.force, other.torque
+
+        p = system.particles
+        m, inertia = p.mass[:, None], p.inertia_axial[:, None]
+        dt = scene.dt
+        offset_next = advance_offset(start["offset"], scene.gammadot, scene.box_length, dt)
+        pos, vel, omega = start["pos"], start["vel"], start["omega"]
+        if integrator == "heun":
+            force, torque = forces_at(pos, vel, omega, start["offset"])
+            pos_p, vel_p = pos + dt * vel, vel + dt * force / m
+            omega_p = omega + dt * torque / inertia
+            force_p, torque_p = forces_at(pos_p, vel_p, omega_p, offset_next)
+            pos_new = pos + 0.5 * dt * (vel + vel_p)
+            vel_new = vel + 0.5 * dt * (force + force_p) / m
+            omega_new = omega + 0.5 * dt * (torque + torque_p) / inertia
+        else:
+            force, torque = start["force"], start["torque"]
+            pos_new = pos + dt * (vel + 0.5 * dt * force / m)
+            force_p, torque_p = forces_at(pos_new, vel + dt * force / m,
+                                          omega + dt * torque / inertia, offset_next)
+            vel_new = vel + 0.5 * dt * (force + force_p) / m
+            omega_new = omega + 0.5 * dt * (torque + torque_p) / inertia
+    finally:
+        numba.set_num_threads(previous)
+    assert np.abs(force_p - force).max() > 1e-6  # the forces did change in the step
+    for name, value, expected in (("pos", system.pos, pos_new), ("vel", system.vel, vel_new),
+                                  ("omega", system.omega, omega_new)):
+        np.testing.assert_allclose(value, expected, rtol=1e-12, atol=1e-15, err_msg=name)
+    # Heun keeps the forces at the start of its last step, Verlet at the end
+    np.testing.assert_allclose(system.force, force_p if integrator == "verlet" else force,
+                               rtol=1e-12, atol=1e-15)

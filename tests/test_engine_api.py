@@ -9,6 +9,7 @@ import pytest
 
 from engine import Scene, System
 from engine import integrate, specialise
+from engine.forces import block_plan
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
 SPHEROIDS = Scene(N=128, alpha=1.5, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -49,13 +50,19 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         lam = system.pair_lam.copy()
         touching = np.zeros(system.pair_count(), dtype=np.bool_)
         work = np.zeros((3, system.pair_count(), 3))
+        block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks)
+        assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
+        assert np.all(np.diff(block_bounds) >= scene.N // blocks)
+        block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
+        np.testing.assert_array_equal(
+            crossing, np.flatnonzero(block_of[system._first] != block_of[system.partner]))
         iterations = specialise.call(
             integrate.evaluate_forces, system.pos, system.vel, system.omega, system.quat,
             np.zeros((scene.N, 3)), p.semi_major, p.semi_minor, system.row_start,
-            system.partner, system._first, system._col_start, system._col_pair, lam,
-            touching, work, system.box_length, system.offset, scene.gammadot, scene.k_e,
-            scene.k_d, scene.mu, scene.contact_tolerance, not scene.is_sphere,
-            scene.capped, blocks, force, torque)
+            system.partner, system._first, system._col_start, system._col_pair,
+            block_bounds, crossing, lam, touching, work, system.box_length, system.offset,
+            scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance,
+            not scene.is_sphere, scene.capped, force, torque)
         results.append((force, torque, lam, iterations))
     assert np.abs(results[0][0]).max() > 0
     for force, torque, lam, iterations in results[1:]:
@@ -104,21 +111,27 @@ def test_bench_prints_one_json_line_per_scene():
     out = subprocess.run(
         [sys.executable, "-m", "engine", "bench", "--N", "128", "--phi", "0.6",
          "--alpha", "1.0", "--alpha", "1.2", "--seconds", "0.2", "--warmup-steps", "10",
-         "--threads", "1"],
+         "--warmup-strain", "0.002", "--threads", "1"],
         capture_output=True, text=True, timeout=300, check=True)
     lines = [json.loads(line) for line in out.stdout.strip().splitlines()]
     assert [line["alpha"] for line in lines] == [1.0, 1.2]
     for line in lines:
         assert line["particle_steps_per_second"] > 0
         assert line["threads"] == 1
+        # the warm-up strain sets the untimed steps: 0.002 / (1e-4 * 0.1) = 200
+        assert line["warmup_steps"] == 200
+        assert line["warmup_strain"] == pytest.approx(0.002)
+        assert line["steps_per_neighbour_rebuild"] > 0
 
 
-def test_bench_bad_input_is_one_line_error():
-    out = subprocess.run([sys.executable, "-m", "engine", "bench", "--alpha", "0.5"],
+@pytest.mark.parametrize("option, value, named", [("--alpha", "0.5", "alpha"),
+                                                  ("--warmup-strain", "-1", "warmup-strain")])
+def test_bench_bad_input_is_one_line_error(option, value, named):
+    out = subprocess.run([sys.executable, "-m", "engine", "bench", option, value],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0
-    assert "alpha" in out.stderr and "Traceback" not in out.stderr
+    assert named in out.stderr and "Traceback" not in out.stderr
 
 
 def test_too_large_time_step_is_reported_not_silent():

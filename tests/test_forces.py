@@ -119,11 +119,11 @@ class Pair:
         first, partner = (np.array([1]), np.array([0])) if swap else (np.array([0]), np.array([1]))
         force, torque_i, torque_j = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
         pair_lam = np.array([lam_start])
-        # Two blocks of one particle each: the pair crosses, so its terms are stored.
+        # Listed as crossing two blocks: the pair's terms are stored.
         iterations = cross_block_pair_forces(
-            first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
+            np.array([0]), 2, first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
             np.array([self.ai, self.aj]), np.array([self.bi, self.bj]), pair_lam, box,
-            offset, gammadot, K_E, k_d, mu, TOLERANCE, self.spheroid, capped, 2,
+            offset, gammadot, K_E, k_d, mu, TOLERANCE, self.spheroid, capped,
             np.zeros(1, dtype=np.bool_), force, torque_i, torque_j)
         return force[0], torque_i[0], torque_j[0], pair_lam[0], iterations
 
@@ -212,11 +212,10 @@ def run_cluster(c, first, partner, mu=math.inf, capped=False):
     n = first.shape[0]
     force, torque_i, torque_j = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     touching = np.zeros(n, dtype=np.bool_)
-    count = c["pos"].shape[0]  # one block per particle: every pair's terms stored
-    cross_block_pair_forces(first, partner, c["pos"], c["vel"], c["omega"], c["axis"],
+    # listed as crossing blocks: every pair's terms stored
+    cross_block_pair_forces(np.arange(n), 2, first, partner, c["pos"], c["vel"], c["omega"], c["axis"],
                             c["a"], c["b"], np.full(n, 0.5), BOX, 0.0, 0.0, K_E, K_D, mu,
-                            TOLERANCE, True, capped, count, touching, force, torque_i,
-                            torque_j)
+                            TOLERANCE, True, capped, touching, force, torque_i, torque_j)
     return force, torque_i, torque_j, touching
 
 
@@ -250,11 +249,12 @@ def test_pair_balance(capped):
     col_pair = np.concatenate([np.flatnonzero(c["partner"] == i) for i in range(count)])
     col_start = np.concatenate([[0], np.cumsum([np.sum(c["partner"] == i) for i in range(count)])])
     total_force, total_torque = np.zeros((count, 3)), np.zeros((count, 3))
-    sum_pair_forces(c["first"], c["partner"], row_start.astype(np.int64),
+    # one block per particle: every pair was stored above
+    sum_pair_forces(np.arange(count + 1), c["first"], c["partner"], row_start.astype(np.int64),
                     col_start.astype(np.int64), col_pair.astype(np.int64), c["pos"],
                     c["vel"], c["omega"], c["axis"], c["a"], c["b"],
                     np.full(len(c["first"]), 0.5), BOX, 0.0, 0.0, K_E, K_D, mu, TOLERANCE,
-                    True, capped, count, touching, force, torque_i, torque_j, total_force,
+                    True, capped, touching, force, torque_i, torque_j, total_force,
                     total_torque)
     big = np.abs(force).max()
     assert np.allclose(total_force.sum(axis=0), 0.0, rtol=0, atol=1e-13 * big * count)

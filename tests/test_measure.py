@@ -107,12 +107,11 @@ def test_spheroid_sample_matches_engine_pair_forces():
     lam_before = system.pair_lam.copy()
     sample = measure.Sampler(scene).sample(system)
     np.testing.assert_array_equal(system.pair_lam, lam_before)  # measuring changes nothing
-    cross_block_pair_forces(system._first, system.partner, system.pos, system.vel,
+    cross_block_pair_forces(np.arange(npairs), 2, system._first, system.partner, system.pos, system.vel,
                             system.omega, axis, p.semi_major, p.semi_minor,
                             system.pair_lam.copy(), system.box_length, system.offset,
                             scene.gammadot, scene.k_e, scene.k_d, scene.mu,
-                            scene.contact_tolerance, True, False, scene.N,
-                            np.zeros(npairs, dtype=np.bool_), work[0], work[1], work[2])
+                            scene.contact_tolerance, True, False, np.zeros(npairs, dtype=np.bool_), work[0], work[1], work[2])
     virial = np.zeros((3, 3))
     for k in range(npairs):
         r, _ = _minimum_image(system.pos, system._first[k], system.partner[k],
