@@ -187,35 +187,47 @@ def block_plan(first, partner, n, blocks):
 
 
 @nb.njit(cache=True)
-def _listed_pair_forces(listed, first, partner, pos, vel, omega, axis, semi_major,
-                        semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d,
-                        mu, tolerance, spheroid, capped, touching, pair_force,
+def _listed_pair_forces(crossing, share, shares, first, partner, pos, vel, omega, axis,
+                        semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
+                        k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_force,
                         pair_torque_i, pair_torque_j):
-    """``cross_block_pair_forces`` for the pairs ``listed`` (a serial loop: as
-    the body of a parallel loop it would pay numba's reference counting on
-    every pair)."""
+    """``cross_block_pair_forces`` for share ``share`` of ``shares``: the
+    runs ``share, share + shares, ...`` of ``PAIR_RUN`` consecutive entries
+    of ``crossing`` (a serial loop: as the body of a parallel loop it would
+    pay numba's reference counting on every pair)."""
     shear_velocity = gammadot * box_length
+    count = crossing.shape[0]
     iterations_total = 0
-    for k in listed:
-        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = pair_contact(
-            k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, box_length,
-            offset, tolerance, spheroid)
-        iterations_total += iterations
-        touching[k] = delta < 1.0
-        if delta < 1.0:
-            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                first[k], partner[k], delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y,
-                vel, omega, shear_velocity, k_e, k_d, mu, capped)
-            pair_force[k, 0] = fx
-            pair_force[k, 1] = fy
-            pair_force[k, 2] = fz
-            pair_torque_i[k, 0] = tix
-            pair_torque_i[k, 1] = tiy
-            pair_torque_i[k, 2] = tiz
-            pair_torque_j[k, 0] = tjx
-            pair_torque_j[k, 1] = tjy
-            pair_torque_j[k, 2] = tjz
+    for run_start in range(share * PAIR_RUN, count, shares * PAIR_RUN):
+        for m in range(run_start, min(count, run_start + PAIR_RUN)):
+            k = crossing[m]
+            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
+                pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                             pair_lam, box_length, offset, tolerance, spheroid)
+            iterations_total += iterations
+            touching[k] = delta < 1.0
+            if delta < 1.0:
+                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                    first[k], partner[k], delta, gx, gy, gz, ax, ay, az, rx, ry, rz,
+                    image_y, vel, omega, shear_velocity, k_e, k_d, mu, capped)
+                pair_force[k, 0] = fx
+                pair_force[k, 1] = fy
+                pair_force[k, 2] = fz
+                pair_torque_i[k, 0] = tix
+                pair_torque_i[k, 1] = tiy
+                pair_torque_i[k, 2] = tiz
+                pair_torque_j[k, 0] = tjx
+                pair_torque_j[k, 1] = tjy
+                pair_torque_j[k, 2] = tjz
     return iterations_total
+
+
+#: ``cross_block_pair_forces`` deals the crossing pairs out in runs of this
+#: many, in turn to its parallel tasks: pairs of very different cost (apart,
+#: touching, solved or not) sit in long stretches of the list, so contiguous
+#: halves were unbalanced; whole runs keep each task's writes to its own
+#: cache lines.
+PAIR_RUN = 64
 
 
 @nb.njit(cache=True, parallel=True)
@@ -224,27 +236,24 @@ def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, a
                             gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
                             pair_force, pair_torque_i, pair_torque_j):
     """Terms of the pairs listed in ``crossing`` (those whose members lie in
-    different blocks), in parallel, cut into ``shares`` tasks (one per
+    different blocks), in parallel, dealt to ``shares`` tasks (one per
     thread): ``touching[k]`` says whether pair ``k`` is in contact, and only
     then are its force on ``i`` and torques on ``i`` and ``j`` written. Other
     pairs are left as they were. Returns the number of contact-solver
     iterations (0 for spheres)."""
-    count = crossing.shape[0]
     iterations = 0
-    # Contiguous shares of the list: one call each, equally many pairs.
     for share in nb.prange(shares):
         iterations += _listed_pair_forces(
-            crossing[(share * count) // shares:((share + 1) * count) // shares], first,
-            partner, pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
-            offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
-            pair_force, pair_torque_i, pair_torque_j)
+            crossing, share, shares, first, partner, pos, vel, omega, axis, semi_major,
+            semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
+            spheroid, capped, touching, pair_force, pair_torque_i, pair_torque_j)
     return iterations
 
 
 @nb.njit(cache=True)
 def block_forces(block, block_bounds, first, partner, row_start, col_start, col_pair,
-                 pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length, offset,
-                 gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
+                 pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
+                 offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
                  pair_force, pair_torque_i, pair_torque_j, force, torque):
     """Totals of the particles of block ``block`` of ``block_bounds`` (see
     the comment above): the stored terms of crossing pairs, and a serial pass

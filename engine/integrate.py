@@ -338,11 +338,11 @@ def _forces_then_correct(block_bounds, first, partner, row_start, col_start, col
     for block in nb.prange(block_bounds.shape[0] - 1):
         start, end = block_bounds[block], block_bounds[block + 1]
         iterations += block_forces(block, block_bounds, first, partner, row_start,
-                                   col_start, col_pair, pos_p, vel_p, omega_p, axis_p, semi_major,
-                                   semi_minor, pair_lam, box_length, offset, gammadot,
-                                   k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                                   pair_work[0], pair_work[1], pair_work[2], force_p,
-                                   torque_p)
+                                   col_start, col_pair, pos_p, vel_p, omega_p, axis_p,
+                                   semi_major, semi_minor, pair_lam, box_length, offset,
+                                   gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
+                                   touching, pair_work[0], pair_work[1], pair_work[2],
+                                   force_p, torque_p)
         block_displacement[block] = heun_correct(
             start, end, dt, pos, vel, omega, quat, axis, force, torque, force_p, torque_p,
             mass, inertia_axial, inertia_transverse, spheroid, vel_p, quat_p, body_rates,
@@ -374,11 +374,11 @@ def _forces_then_kick(block_bounds, first, partner, row_start, col_start, col_pa
     for block in nb.prange(block_bounds.shape[0] - 1):
         start, end = block_bounds[block], block_bounds[block + 1]
         iterations += block_forces(block, block_bounds, first, partner, row_start,
-                                   col_start, col_pair, pos, vel_p, omega_p, axis, semi_major,
-                                   semi_minor, pair_lam, box_length, offset, gammadot,
-                                   k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                                   pair_work[0], pair_work[1], pair_work[2], force,
-                                   torque)
+                                   col_start, col_pair, pos, vel_p, omega_p, axis,
+                                   semi_major, semi_minor, pair_lam, box_length, offset,
+                                   gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
+                                   touching, pair_work[0], pair_work[1], pair_work[2],
+                                   force, torque)
         verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
                            inertia_axial, inertia_transverse, spheroid, body_rates)
     return iterations
@@ -446,8 +446,8 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             if crossed:
                 iterations += cross_block_pair_forces(
                     crossing, blocks, first, partner, pos_p, vel_p, omega_p, axis_p,
-                    semi_major, semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d,
-                    mu, tolerance, spheroid, capped, touching, pair_work[0],
+                    semi_major, semi_minor, pair_lam, box_length, offset_next, gammadot,
+                    k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_work[0],
                     pair_work[1], pair_work[2])
             iterations += _forces_then_correct(
                 block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
