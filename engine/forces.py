@@ -187,10 +187,10 @@ def block_plan(first, partner, n, blocks):
 
 
 @nb.njit(cache=True)
-def _listed_pair_forces(crossing, share, shares, first, partner, pos, vel, omega, axis,
-                        semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                        k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_force,
-                        pair_torque_i, pair_torque_j):
+def _crossing_pair_share(crossing, share, shares, first, partner, pos, vel, omega,
+                         axis, semi_major, semi_minor, pair_lam, box_length, offset,
+                         gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
+                         pair_force, pair_torque_i, pair_torque_j):
     """``cross_block_pair_forces`` for share ``share`` of ``shares``: the
     runs ``share, share + shares, ...`` of ``PAIR_RUN`` consecutive entries
     of ``crossing`` (a serial loop: as the body of a parallel loop it would
@@ -223,10 +223,9 @@ def _listed_pair_forces(crossing, share, shares, first, partner, pos, vel, omega
 
 
 #: ``cross_block_pair_forces`` deals the crossing pairs out in runs of this
-#: many, in turn to its parallel tasks: pairs of very different cost (apart,
-#: touching, solved or not) sit in long stretches of the list, so contiguous
-#: halves were unbalanced; whole runs keep each task's writes to its own
-#: cache lines.
+#: many, in turn to its parallel tasks, so that each task gets pairs from all
+#: along the list (their cost varies: apart, touching, solved or not); whole
+#: runs keep each task's writes to its own cache lines.
 PAIR_RUN = 64
 
 
@@ -243,7 +242,7 @@ def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, a
     iterations (0 for spheres)."""
     iterations = 0
     for share in nb.prange(shares):
-        iterations += _listed_pair_forces(
+        iterations += _crossing_pair_share(
             crossing, share, shares, first, partner, pos, vel, omega, axis, semi_major,
             semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
             spheroid, capped, touching, pair_force, pair_torque_i, pair_torque_j)
