@@ -8,11 +8,12 @@ wrap below.
 
 Tests: ``tests/test_box.py``.
 """
-import numba as nb
 import numpy as np
 
+from .jit import kernel
 
-@nb.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def minimum_image(xi, yi, zi, xj, yj, zj, box_length, offset):
     """Separation ``r_j - r_i`` of the nearest Lees–Edwards image of ``j``.
 
@@ -34,7 +35,7 @@ def minimum_image(xi, yi, zi, xj, yj, zj, box_length, offset):
     return rx, ry, rz, image_y
 
 
-@nb.njit(cache=True)
+@kernel
 def wrap_positions(pos, vel, box_length, offset, gammadot):
     """Bring every particle into ``[0, L)^3``, in place.
 
@@ -63,7 +64,7 @@ def wrap_positions(pos, vel, box_length, offset, gammadot):
             pos[i, d] = wrapped if 0.0 <= wrapped < box_length else 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def advance_offset(offset, gammadot, box_length, time_step):
     """Lees–Edwards offset after one more time step, kept in ``[0, L)``."""
     offset = offset + gammadot * box_length * time_step

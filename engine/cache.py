@@ -53,9 +53,11 @@ def invalidate_stale_kernels(package_dir=PACKAGE_DIR):
                 continue
         except OSError:
             pass
-        if not cache_dir.is_dir():
-            continue
         try:
+            # A directory numba has not made yet gets its stamp now: the
+            # kernels this process compiles into it are of these sources, and
+            # without a stamp the next start would throw them away.
+            cache_dir.mkdir(parents=True, exist_ok=True)
             for path in list(cache_dir.glob("*.nbi")) + list(cache_dir.glob("*.nbc")):
                 path.unlink(missing_ok=True)
                 removed += 1

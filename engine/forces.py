@@ -25,30 +25,55 @@ import numpy as np
 from numba import literally
 
 from .box import minimum_image
-from .contact import sphere_contact, spheroid_contact
+from .contact import separated_along_centre_line, sphere_contact, spheroid_contact
+from .jit import kernel
 
 
-@nb.njit(cache=True, inline="always")
-def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-                 box_length, offset, tolerance, spheroid):
-    """Geometry of listed pair ``k``.
+@kernel(inline="always")
+def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_length,
+                    offset, spheroid):
+    """Separation of listed pair ``k`` and whether it may touch.
 
-    Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
-    image_y, iterations)``. Only pairs in contact (``delta < 1``) get their
-    geometry: when the bounding spheres do not overlap ``delta = inf`` and the
-    solve is skipped, and a spheroid solve stops as soon as it proves
-    ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
-    warm-start ``lam`` whenever a spheroid solve runs to convergence (an
-    early exit keeps the old one).
-    """
+    Returns ``(rx, ry, rz, image_y, near)``: ``r = r_j - r_i`` of the
+    Lees–Edwards minimum image (``box.minimum_image``), and ``near`` false
+    when cheap tests prove the pair apart: its bounding spheres (radius the
+    semi-major axis) do not overlap, or, for spheroids, the plane normal to
+    the centre line separates it (``contact.separated_along_centre_line``).
+    No branch depends on the data (``&`` on booleans), so that
+    ``screen_pairs`` has none."""
     i = first[k]
     j = partner[k]
     rx, ry, rz, image_y = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2],
                                         pos[j, 0], pos[j, 1], pos[j, 2],
                                         box_length, offset)
     reach = semi_major[i] + semi_major[j]
-    if rx * rx + ry * ry + rz * rz >= reach * reach:
+    near = rx * rx + ry * ry + rz * rz < reach * reach
+    if spheroid:
+        near = near & (not separated_along_centre_line(
+            rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
+            axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j]))
+    return rx, ry, rz, image_y, near
+
+
+@kernel(inline="always")
+def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                 box_length, offset, tolerance, spheroid):
+    """Geometry of listed pair ``k``.
+
+    Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
+    image_y, iterations)``. Only pairs in contact (``delta < 1``) get their
+    geometry: when ``pair_separation`` proves the pair apart ``delta = inf``
+    and the solve is skipped, and a spheroid solve stops as soon as it proves
+    ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
+    warm-start ``lam`` whenever a spheroid solve runs to convergence (an
+    early exit keeps the old one).
+    """
+    rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis, semi_major,
+                                                semi_minor, box_length, offset, spheroid)
+    if not near:
         return (np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rx, ry, rz, image_y, 0)
+    i = first[k]
+    j = partner[k]
     if spheroid:
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
             rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
@@ -61,7 +86,7 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
     return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, 0)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def cap_tangential(fx, fy, fz, nx, ny, nz, limit):
     """Limit the part of ``f`` perpendicular to the unit normal ``n`` to
     ``limit`` in magnitude, keeping its direction; the normal part is kept."""
@@ -78,7 +103,7 @@ def cap_tangential(fx, fy, fz, nx, ny, nz, limit):
     return fn * nx + tx, fn * ny + ty, fn * nz + tz
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
     """``F_dis = -k_d vC``, its part perpendicular to the normal (along
     ``grad delta``) capped at ``mu |F_el|`` when ``capped``; ``elastic`` is
@@ -94,7 +119,7 @@ def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
     return dx, dy, dz
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
                      shear_velocity):
     """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (MODEL.md 5):
@@ -115,7 +140,7 @@ def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
     return tx, ty, tz, qx, qy, qz
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel,
                           omega, shear_velocity, k_e, k_d, mu, capped):
     """Force on ``i`` and torques on ``i`` and ``j`` of a pair in contact, from
@@ -160,7 +185,46 @@ def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image
 # loop).
 
 
-@nb.njit(cache=True)
+#: Aspect ratio from which ``block_forces`` screens the pairs (see
+#: ``screen_pairs``). Measured, one thread, N = 1024, phi = 0.65, sheared
+#: steady state: screening loses 5-7 % at alpha = 1.02, 1.2 and 1.5 and
+#: gains 4 % at 1.75 and 10 % at 2.
+SCREEN_MIN_ALPHA = 1.75
+
+
+@kernel(inline="always")
+def screen_pairs(lo, hi, end, first, partner, pos, axis, semi_major, semi_minor,
+                 box_length, offset, spheroid, touching, candidates):
+    """List in ``candidates[lo:]``, in increasing order, the pairs ``lo ..
+    hi - 1`` a block pass must visit: its own pairs (partner below ``end``)
+    that may touch (``pair_separation``), and the crossing ones (partner at
+    or above ``end``) that ``touching`` marks. Returns the end of the list.
+
+    Why a separate loop: whether a pair may touch is a coin toss (at
+    alpha = 2, phi = 0.65 in the sheared steady state, 27 % of the listed
+    pairs are out of reach, 37 % separated by the centre-line plane, 36 %
+    left), and a mispredicted branch costs about as much as the test. Here
+    nothing branches on the data, and the pass over the list meets mostly
+    pairs in contact. That pays only where many listed pairs are apart: an
+    alpha = 2 step got 10 % faster on one thread (8.6e5 -> 9.5e5
+    particle-steps/s; not on two), while alpha = 1.02 to 1.5 got 5 to 7 %
+    slower and spheres 20 % (one comparison decides a sphere pair, and most
+    listed pairs of rounder particles are in contact). Hence
+    ``SCREEN_MIN_ALPHA``. Screening changes no result: the pairs it drops
+    are those ``pair_contact`` would reject (tested). Pairs that cross thread blocks are not screened
+    (it gained nothing there)."""
+    count = lo
+    for k in range(lo, hi):
+        own = partner[k] < end
+        near = pair_separation(k, first, partner, pos, axis, semi_major, semi_minor,
+                               box_length, offset, spheroid)[4]
+        keep = (own & near) | ((not own) & touching[k])
+        candidates[count] = k
+        count += keep
+    return count
+
+
+@kernel
 def block_plan(first, partner, n, blocks):
     """Cut ``n`` particles into ``blocks`` contiguous blocks of (nearly)
     equal size. Returns ``(block_bounds, crossing)``: block ``b`` is
@@ -186,7 +250,7 @@ def block_plan(first, partner, n, blocks):
     return bounds, crossing
 
 
-@nb.njit(cache=True)
+@kernel
 def _crossing_pair_share(crossing, share, shares, first, partner, pos, vel, omega,
                          axis, semi_major, semi_minor, pair_lam, box_length, offset,
                          gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
@@ -229,7 +293,7 @@ def _crossing_pair_share(crossing, share, shares, first, partner, pos, vel, omeg
 PAIR_RUN = 64
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, axis,
                             semi_major, semi_minor, pair_lam, box_length, offset,
                             gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
@@ -249,14 +313,18 @@ def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, a
     return iterations
 
 
-@nb.njit(cache=True)
+@kernel
 def block_forces(block, block_bounds, first, partner, row_start, col_start, col_pair,
                  pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
                  offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                 pair_force, pair_torque_i, pair_torque_j, force, torque):
+                 candidates, pair_force, pair_torque_i, pair_torque_j, force, torque):
     """Totals of the particles of block ``block`` of ``block_bounds`` (see
     the comment above): the stored terms of crossing pairs, and a serial pass
-    over the block's own pairs. Returns the solver iterations of that pass."""
+    over the block's own pairs. Returns the solver iterations of that pass.
+    ``candidates`` is scratch with one entry per listed pair for
+    ``screen_pairs`` (a block writes only its own rows' entries), or empty:
+    then no pair is screened out beforehand (``System`` screens only scenes
+    with ``alpha >= SCREEN_MIN_ALPHA``)."""
     # The bounds are read here, not passed in as two integers: that made
     # numba's code for the pair loop twice as slow (measured, numba 0.68).
     start = block_bounds[block]
@@ -283,46 +351,56 @@ def block_forces(block, block_bounds, first, partner, row_start, col_start, col_
         torque[p, 2] = tz
     shear_velocity = gammadot * box_length
     iterations_total = 0
-    for i in range(start, end):
-        for k in range(row_start[i], row_start[i + 1]):
-            j = partner[k]
-            if j >= end:
-                if touching[k]:
-                    force[i, 0] += pair_force[k, 0]
-                    force[i, 1] += pair_force[k, 1]
-                    force[i, 2] += pair_force[k, 2]
-                    torque[i, 0] += pair_torque_i[k, 0]
-                    torque[i, 1] += pair_torque_i[k, 1]
-                    torque[i, 2] += pair_torque_i[k, 2]
-                continue
-            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
-                pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                             pair_lam, box_length, offset, tolerance, spheroid)
-            iterations_total += iterations
-            if delta < 1.0:
-                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                    i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
-                    shear_velocity, k_e, k_d, mu, capped)
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                force[j, 2] -= fz
-                torque[i, 0] += tix
-                torque[i, 1] += tiy
-                torque[i, 2] += tiz
-                torque[j, 0] += tjx
-                torque[j, 1] += tjy
-                torque[j, 2] += tjz
+    # Slender spheroids visit only the pairs screened into ``candidates``;
+    # spheres and near-spheres (``candidates`` empty) visit all.
+    screened = spheroid and candidates.shape[0] > 0
+    visit_end = row_start[end]
+    if screened:
+        visit_end = screen_pairs(row_start[start], visit_end, end, first, partner, pos,
+                                 axis, semi_major, semi_minor, box_length, offset,
+                                 spheroid, touching, candidates)
+    for m in range(row_start[start], visit_end):
+        k = candidates[m] if screened else m
+        i = first[k]
+        j = partner[k]
+        if j >= end:
+            if touching[k]:
+                force[i, 0] += pair_force[k, 0]
+                force[i, 1] += pair_force[k, 1]
+                force[i, 2] += pair_force[k, 2]
+                torque[i, 0] += pair_torque_i[k, 0]
+                torque[i, 1] += pair_torque_i[k, 1]
+                torque[i, 2] += pair_torque_i[k, 2]
+            continue
+        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
+            pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                         pair_lam, box_length, offset, tolerance, spheroid)
+        iterations_total += iterations
+        if delta < 1.0:
+            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
+                shear_velocity, k_e, k_d, mu, capped)
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= fz
+            torque[i, 0] += tix
+            torque[i, 1] += tiy
+            torque[i, 2] += tiz
+            torque[j, 0] += tjx
+            torque[j, 1] += tjy
+            torque[j, 2] += tjz
     return iterations_total
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def sum_pair_forces(block_bounds, first, partner, row_start, col_start, col_pair, pos,
                     vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
                     offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                    touching, pair_force, pair_torque_i, pair_torque_j, force, torque):
+                    touching, candidates, pair_force, pair_torque_i, pair_torque_j, force,
+                    torque):
     """Forces and torques on every particle, one block per parallel task,
     after ``cross_block_pair_forces`` with the crossing pairs of the same
     ``block_bounds``. Returns the solver iterations of the pairs within
@@ -333,12 +411,13 @@ def sum_pair_forces(block_bounds, first, partner, row_start, col_start, col_pair
                                    partner, row_start, col_start, col_pair, pos, vel,
                                    omega, axis, semi_major, semi_minor, pair_lam,
                                    box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                                   spheroid, capped, touching, pair_force, pair_torque_i,
+                                   spheroid, capped, touching, candidates, pair_force,
+                                   pair_torque_i,
                                    pair_torque_j, force, torque)
     return iterations
 
 
-@nb.njit(cache=True)
+@kernel
 def elastic_energy(first, partner, pos, axis, semi_major, semi_minor, pair_lam,
                    box_length, offset, k_e, tolerance, spheroid):
     """Total elastic energy ``sum_contacts k_e (1 - delta)^2 / 2`` and the

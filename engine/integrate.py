@@ -41,12 +41,13 @@ from numba import literally
 
 from .box import advance_offset
 from .forces import block_forces, cross_block_pair_forces, sum_pair_forces
+from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def set_symmetry_axis(i, q, axis):
     """``axis[i] = R(q) e_1``."""
     ux, uy, uz = symmetry_axis(q)
@@ -55,18 +56,18 @@ def set_symmetry_axis(i, q, axis):
     axis[i, 2] = uz
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def symmetry_axes(quat, axis):
     """``u_i = R(q_i) e_1`` for every particle."""
     for i in nb.prange(quat.shape[0]):
         set_symmetry_axis(i, quat[i], axis)
 
 
-@nb.njit(cache=True)
-def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor,
-                    row_start, partner, first, col_start, col_pair, block_bounds,
-                    crossing, pair_lam, touching, pair_work, box_length, offset, gammadot,
-                    k_e, k_d, mu, tolerance, spheroid, capped, force, torque):
+@kernel
+def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor, row_start,
+                    partner, first, col_start, col_pair, block_bounds, crossing, pair_lam,
+                    touching, candidates, pair_work, box_length, offset, gammadot, k_e,
+                    k_d, mu, tolerance, spheroid, capped, force, torque):
     """Forces and torques on every particle (and the symmetry axes into
     ``axis``). Returns solver iterations.
 
@@ -90,12 +91,12 @@ def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor,
     iterations += sum_pair_forces(block_bounds, first, partner, row_start, col_start,
                                   col_pair, pos, vel, omega, axis, semi_major, semi_minor,
                                   pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                                  tolerance, spheroid, capped, touching, pair_work[0],
-                                  pair_work[1], pair_work[2], force, torque)
+                                  tolerance, spheroid, capped, touching, candidates,
+                                  pair_work[0], pair_work[1], pair_work[2], force, torque)
     return iterations
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial,
                               inertia_transverse):
     """``I^-1 (T~ - w~ x I w~)`` for a symmetric top, all in the body frame."""
@@ -105,7 +106,7 @@ def body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial,
             (tz - gyro * wx * wy) / inertia_transverse)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
     """Body-frame angular velocity ``w~`` of particle ``i`` and its rate
     from Euler's equations under the lab torque."""
@@ -116,7 +117,7 @@ def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
     return wx, wy, wz, ax, ay, az
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p):
     """Euler prediction ``w~ + dt dw~/dt`` of the body-frame angular velocity
     at the end of the step (kept in ``body_rates`` 10-12) and its lab-frame
@@ -136,7 +137,7 @@ def predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p):
 # -- The stages of a step, each for the particles start .. end - 1 --------------
 
 
-@nb.njit(cache=True)
+@kernel
 def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
                  inertia_axial, inertia_transverse, spheroid, pos_p, vel_p, omega_p,
                  quat_p, axis_p, body_rates):
@@ -178,7 +179,7 @@ def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
                 omega_p[i, d] = omega[i, d] + dt * torque[i, d] * inv_i
 
 
-@nb.njit(cache=True)
+@kernel
 def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, force_p,
                  torque_p, mass, inertia_axial, inertia_transverse, spheroid, vel_p,
                  quat_p, body_rates, build_pos, strain_since_build):
@@ -225,7 +226,7 @@ def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, for
     return largest
 
 
-@nb.njit(cache=True)
+@kernel
 def verlet_first_half(start, end, dt, pos, vel, omega, quat, axis, force, torque, mass,
                       inertia_axial, inertia_transverse, spheroid, vel_p, omega_p,
                       body_rates, build_pos, strain_since_build):
@@ -267,7 +268,7 @@ def verlet_first_half(start, end, dt, pos, vel, omega, quat, axis, force, torque
     return largest
 
 
-@nb.njit(cache=True)
+@kernel
 def verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
                        inertia_axial, inertia_transverse, spheroid, body_rates):
     """Second half kick with the forces at the end of the step."""
@@ -299,11 +300,11 @@ def verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
 # -- The parallel loops of a step: one task per block -----------------------------
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _forces_then_predict(block_bounds, first, partner, row_start, col_start, col_pair,
                          semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                         k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_work,
-                         dt, pos, vel, omega, quat, axis, force, torque, mass,
+                         k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
+                         pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
                          inertia_axial, inertia_transverse, pos_p, vel_p, omega_p, quat_p,
                          axis_p, body_rates):
     """Heun, first half: each block's forces at the start of the step, then
@@ -315,19 +316,19 @@ def _forces_then_predict(block_bounds, first, partner, row_start, col_start, col
                                    col_start, col_pair, pos, vel, omega, axis, semi_major,
                                    semi_minor, pair_lam, box_length, offset, gammadot,
                                    k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                                   pair_work[0], pair_work[1], pair_work[2], force,
-                                   torque)
+                                   candidates, pair_work[0], pair_work[1], pair_work[2],
+                                   force, torque)
         heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
                      inertia_axial, inertia_transverse, spheroid, pos_p, vel_p, omega_p,
                      quat_p, axis_p, body_rates)
     return iterations
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _forces_then_correct(block_bounds, first, partner, row_start, col_start, col_pair,
                          semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                         k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_work,
-                         dt, pos, vel, omega, quat, axis, force, torque, mass,
+                         k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
+                         pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
                          inertia_axial, inertia_transverse, pos_p, vel_p, omega_p, quat_p,
                          axis_p, force_p, torque_p, body_rates, build_pos,
                          strain_since_build, block_displacement):
@@ -341,8 +342,8 @@ def _forces_then_correct(block_bounds, first, partner, row_start, col_start, col
                                    col_start, col_pair, pos_p, vel_p, omega_p, axis_p,
                                    semi_major, semi_minor, pair_lam, box_length, offset,
                                    gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                                   touching, pair_work[0], pair_work[1], pair_work[2],
-                                   force_p, torque_p)
+                                   touching, candidates, pair_work[0], pair_work[1],
+                                   pair_work[2], force_p, torque_p)
         block_displacement[block] = heun_correct(
             start, end, dt, pos, vel, omega, quat, axis, force, torque, force_p, torque_p,
             mass, inertia_axial, inertia_transverse, spheroid, vel_p, quat_p, body_rates,
@@ -350,7 +351,7 @@ def _forces_then_correct(block_bounds, first, partner, row_start, col_start, col
     return iterations
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _verlet_drift(block_bounds, dt, pos, vel, omega, quat, axis, force, torque, mass,
                   inertia_axial, inertia_transverse, spheroid, vel_p, omega_p, body_rates,
                   build_pos, strain_since_build, block_displacement):
@@ -362,12 +363,12 @@ def _verlet_drift(block_bounds, dt, pos, vel, omega, quat, axis, force, torque, 
             omega_p, body_rates, build_pos, strain_since_build)
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _forces_then_kick(block_bounds, first, partner, row_start, col_start, col_pair,
                       semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                      k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_work, dt,
-                      pos, vel, omega, quat, axis, force, torque, mass, inertia_axial,
-                      inertia_transverse, vel_p, omega_p, body_rates):
+                      k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
+                      pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
+                      inertia_axial, inertia_transverse, vel_p, omega_p, body_rates):
     """Velocity Verlet, second half: each block's forces at the new positions
     (with the predicted velocities), then its second half kick."""
     iterations = 0
@@ -377,8 +378,8 @@ def _forces_then_kick(block_bounds, first, partner, row_start, col_start, col_pa
                                    col_start, col_pair, pos, vel_p, omega_p, axis,
                                    semi_major, semi_minor, pair_lam, box_length, offset,
                                    gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                                   touching, pair_work[0], pair_work[1], pair_work[2],
-                                   force, torque)
+                                   touching, candidates, pair_work[0], pair_work[1],
+                                   pair_work[2], force, torque)
         verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
                            inertia_axial, inertia_transverse, spheroid, body_rates)
     return iterations
@@ -388,11 +389,11 @@ def _forces_then_kick(block_bounds, first, partner, row_start, col_start, col_pa
 BODY_RATE_COLUMNS = 13
 
 
-@nb.njit(cache=True)
+@kernel
 def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
             inertia_transverse, semi_major, semi_minor, row_start, partner, first,
-            col_start, col_pair, block_bounds, crossing, pair_lam, touching, pair_work,
-            particle_work, body_rates, build_pos, strain_since_build, skin,
+            col_start, col_pair, block_bounds, crossing, pair_lam, touching, candidates,
+            pair_work, particle_work, body_rates, build_pos, strain_since_build, skin,
             rebuild_margin, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
             spheroid, capped, heun):
     """Advance up to ``max_steps`` steps; stop early once the neighbour list
@@ -440,9 +441,9 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             iterations += _forces_then_predict(
                 block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
                 semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, pair_work, dt, pos, vel, omega,
-                quat, axis, force, torque, mass, inertia_axial, inertia_transverse, pos_p,
-                vel_p, omega_p, quat_p, axis_p, body_rates)
+                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
+                vel, omega, quat, axis, force, torque, mass, inertia_axial,
+                inertia_transverse, pos_p, vel_p, omega_p, quat_p, axis_p, body_rates)
             if crossed:
                 iterations += cross_block_pair_forces(
                     crossing, blocks, first, partner, pos_p, vel_p, omega_p, axis_p,
@@ -452,10 +453,10 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             iterations += _forces_then_correct(
                 block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
                 semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, pair_work, dt, pos, vel, omega,
-                quat, axis, force, torque, mass, inertia_axial, inertia_transverse, pos_p,
-                vel_p, omega_p, quat_p, axis_p, force_p, torque_p, body_rates, build_pos,
-                strain_next, block_displacement)
+                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
+                vel, omega, quat, axis, force, torque, mass, inertia_axial,
+                inertia_transverse, pos_p, vel_p, omega_p, quat_p, axis_p, force_p,
+                torque_p, body_rates, build_pos, strain_next, block_displacement)
         else:
             _verlet_drift(block_bounds, dt, pos, vel, omega, quat, axis, force, torque,
                           mass, inertia_axial, inertia_transverse, spheroid, vel_p,
@@ -470,9 +471,9 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
             iterations += _forces_then_kick(
                 block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
                 semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, pair_work, dt, pos, vel, omega,
-                quat, axis, force, torque, mass, inertia_axial, inertia_transverse, vel_p,
-                omega_p, body_rates)
+                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
+                vel, omega, quat, axis, force, torque, mass, inertia_axial,
+                inertia_transverse, vel_p, omega_p, body_rates)
         offset = offset_next
         strain_since_build = strain_next
         displacement = np.sqrt(block_displacement.max())

@@ -50,11 +50,11 @@ import math
 
 import numba as nb
 import numpy as np
-
 from numba import literally
 
 from . import specialise
 from .forces import contact_velocity, dissipative_force, pair_contact
+from .jit import kernel
 from .rotation import rotate_to_body
 
 #: Measurement groups in canonical order.
@@ -80,7 +80,7 @@ Q_KINETIC_ENERGY = 15
 PARTICLE_COLUMNS = 16
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
               semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
               tolerance, rows, spheroid, capped, stress, contacts, energy):
@@ -135,7 +135,7 @@ def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
 
 
 
-@nb.njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def particle_rows(pos, vel, omega, quat, mass, inertia_axial, inertia_transverse,
                   gammadot, rows, spheroid, stress, velocity, energy):
     """Per particle, the terms of the particle sums (columns ``Q_*``); flags
@@ -184,7 +184,7 @@ def particle_rows(pos, vel, omega, quat, mass, inertia_axial, inertia_transverse
 
 
 
-@nb.njit(cache=True)
+@kernel
 def _column_sums(rows, out):
     """Serial sums over rows (a fixed order: thread-count independent)."""
     for c in range(rows.shape[1]):

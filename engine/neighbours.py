@@ -23,13 +23,13 @@ no unlisted pair can touch while
 Tests: ``tests/test_neighbours.py`` (equality with brute force after large
 strains, the rebuild criterion never misses a contact).
 """
-import numba as nb
 import numpy as np
 
 from .box import minimum_image
+from .jit import kernel
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
     """Whether the bounding spheres of ``i`` and ``j`` come within ``skin``."""
     rx, ry, rz, _ = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1],
@@ -38,7 +38,7 @@ def _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
     return rx * rx + ry * ry + rz * rz < reach * reach
 
 
-@nb.njit(cache=True)
+@kernel
 def _cell_of(coordinate, cell_width, cells):
     c = int(coordinate / cell_width)
     if c >= cells:
@@ -48,7 +48,7 @@ def _cell_of(coordinate, cell_width, cells):
     return c
 
 
-@nb.njit(cache=True)
+@kernel
 def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
                         cells, cell_width, cell_start, cell_members, out):
     """Write the partners ``j > i`` of ``i`` found through the cell list into
@@ -85,7 +85,7 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
     return count
 
 
-@nb.njit(cache=True)
+@kernel
 def _all_partners(i, pos, bounding_radius, skin, box_length, offset, out):
     """Brute-force partners ``j > i`` of ``i`` (the reference, and the search
     for boxes too small for a 3x3x3 cell grid)."""
@@ -97,7 +97,7 @@ def _all_partners(i, pos, bounding_radius, skin, box_length, offset, out):
     return count
 
 
-@nb.njit(cache=True)
+@kernel
 def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force):
     """Half Verlet list of all pairs with ``|r_ij| < a_i + a_j + skin``.
 
@@ -155,7 +155,7 @@ def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force)
     return row_start, partner[:total].copy()
 
 
-@nb.njit(cache=True)
+@kernel
 def transpose_pairs(row_start, partner, n):
     """For each particle, the indices of the pairs in which it is the second
     member (``j``), in increasing pair order. Returns ``(col_start, col_pair)``
@@ -177,7 +177,7 @@ def transpose_pairs(row_start, partner, n):
     return col_start, col_pair, first
 
 
-@nb.njit(cache=True)
+@kernel
 def carry_over(old_row_start, old_partner, old_values, new_row_start, new_partner,
                default_values):
     """Per-pair values (the warm-start ``lam*``) from the old list to the new:
@@ -196,7 +196,7 @@ def carry_over(old_row_start, old_partner, old_values, new_row_start, new_partne
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def nonaffine_displacement_squared(i, pos, reference_pos, strain_since_build):
     """``|r_i - r_i^0 - dgamma y_i^0 x|^2`` over unwrapped positions."""
     dx = pos[i, 0] - reference_pos[i, 0] - strain_since_build * reference_pos[i, 1]
@@ -205,7 +205,7 @@ def nonaffine_displacement_squared(i, pos, reference_pos, strain_since_build):
     return dx * dx + dy * dy + dz * dz
 
 
-@nb.njit(cache=True)
+@kernel
 def max_nonaffine_displacement(pos, reference_pos, strain_since_build):
     """``max_i |r_i - r_i^0 - dgamma y_i^0 x|`` over unwrapped positions."""
     largest = 0.0
@@ -215,7 +215,7 @@ def max_nonaffine_displacement(pos, reference_pos, strain_since_build):
     return np.sqrt(largest)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def needs_rebuild(max_displacement, strain_since_build, largest_reach, skin, margin):
     """True once an unlisted pair could come within contact range (module
     docstring); ``margin`` covers the predictor's excursion inside a step."""

@@ -7,11 +7,12 @@ angular velocity ``w~`` the orientation evolves as ``dq/dt = q * (0, w~) / 2``.
 Tests: ``tests/test_rotation.py`` and the symmetric-top test in
 ``tests/test_dynamics.py``.
 """
-import numba as nb
 import numpy as np
 
+from .jit import kernel
 
-@nb.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def _rotate(w, x, y, z, vx, vy, vz):
     """Rotate ``v`` by the unit quaternion ``(w, x, y, z)``:
     ``v + 2 w (q_v x v) + 2 q_v x (q_v x v)``."""
@@ -23,26 +24,26 @@ def _rotate(w, x, y, z, vx, vy, vz):
             vz + w * tz + (x * ty - y * tx))
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rotate_to_lab(q, vx, vy, vz):
     """``R(q) v`` for a unit quaternion ``q`` (array of 4)."""
     return _rotate(q[0], q[1], q[2], q[3], vx, vy, vz)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rotate_to_body(q, vx, vy, vz):
     """``R(q)^T v``: the rotation by the conjugate quaternion."""
     return _rotate(q[0], -q[1], -q[2], -q[3], vx, vy, vz)
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def symmetry_axis(q):
     """The body's axis 1 in the lab frame, ``u = R(q) e_1``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
     return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def quaternion_rate(q, wx, wy, wz):
     """``dq/dt = q * (0, w~) / 2`` for the body-frame angular velocity ``w~``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -52,7 +53,7 @@ def quaternion_rate(q, wx, wy, wz):
             0.5 * (w * wz + x * wy - y * wx))
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def normalise(q):
     """Scale the quaternion (array of 4) to unit norm, in place."""
     norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -60,7 +61,7 @@ def normalise(q):
         q[k] /= norm
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline="always")
 def rotate_by_body_angle(q, ax, ay, az):
     """``q * exp((0, a) / 2)``: turn by the body-frame rotation vector ``a``.
 

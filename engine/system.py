@@ -20,7 +20,7 @@ import numpy as np
 
 from . import integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import block_plan, elastic_energy
+from .forces import SCREEN_MIN_ALPHA, block_plan, elastic_energy
 from .particles import Particles
 from .scene import Scene
 
@@ -140,8 +140,8 @@ class System:
                     p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
                     self.partner, self._first, self._col_start, self._col_pair,
                     block_bounds, crossing, self.pair_lam, self._touching,
-                    self._pair_work, self._particle_work, self._body_rates,
-                    self.build_pos, self.strain_since_build, scene.skin,
+                    self._candidates, self._pair_work, self._particle_work,
+                    self._body_rates, self.build_pos, self.strain_since_build, scene.skin,
                     REBUILD_MARGIN_FRACTION * scene.skin, self.box_length, self.offset,
                     scene.gammadot, scene.k_e, scene.k_d, scene.mu,
                     scene.contact_tolerance, not scene.is_sphere, scene.capped,
@@ -215,6 +215,11 @@ class System:
             self.row_start, self.partner, self.scene.N)
         # Terms of pairs that cross thread blocks (see integrate.evaluate_forces).
         self._touching = np.zeros(self.partner.shape[0], dtype=np.bool_)
+        # Scratch for the screened list of pairs a force pass visits; empty
+        # (no screening) where screening does not pay (forces.screen_pairs).
+        screened = self.scene.alpha >= SCREEN_MIN_ALPHA
+        self._candidates = np.zeros(self.partner.shape[0] if screened else 0,
+                                    dtype=np.int64)
         self._pair_work = np.zeros((3, self.partner.shape[0], 3))
         self._block_plans = {}
 
@@ -238,8 +243,8 @@ class System:
             integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat,
             self._particle_work[0], p.semi_major, p.semi_minor, self.row_start,
             self.partner, self._first, self._col_start, self._col_pair, block_bounds,
-            crossing, self.pair_lam, self._touching, self._pair_work, self.box_length,
-            self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
+            crossing, self.pair_lam, self._touching, self._candidates, self._pair_work,
+            self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
             scene.contact_tolerance, not scene.is_sphere, scene.capped, self.force,
             self.torque)
         return self.force, self.torque

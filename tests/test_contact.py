@@ -23,7 +23,8 @@ from hypothesis import given, strategies as st
 from scipy.optimize import brentq, minimize_scalar
 from scipy.spatial.transform import Rotation
 
-from engine.contact import MAX_NEWTON_ITERATIONS, sphere_contact, spheroid_contact
+from engine.contact import (MAX_NEWTON_ITERATIONS, separated_along_centre_line,
+                            sphere_contact, spheroid_contact)
 
 #: Production stopping tolerance of the solver on ``lam`` (Scene default).
 TOLERANCE = 1e-10
@@ -479,3 +480,48 @@ def test_early_exit_only_for_pairs_that_do_not_overlap(pairs):
             assert 1.0 <= screened[0] <= pair["delta_ref"] * (1 + DELTA_RTOL)
             seen_early_exit += screened[8] < exact[8]
     assert seen_early_exit > 0
+
+
+def centre_line_separates(pair):
+    return separated_along_centre_line(*pair["r"], *pair["ui"], *pair["uj"], pair["ai"],
+                                       pair["bi"], pair["aj"], pair["bj"])
+
+
+def test_centre_line_plane_never_separates_an_overlapping_pair(pairs):
+    """The plane test that lets the force loop skip a solve only ever says
+    "apart" for pairs whose reference ``delta`` is at least 1, and it does
+    say so for a good share of the pairs that are apart."""
+    rng = np.random.default_rng(5)
+    # Pairs just inside and just outside contact, where a wrong test shows.
+    near = []
+    for _ in range(200):
+        alpha_i, alpha_j = np.exp(rng.uniform(0.0, math.log(4.0), size=2))
+        d_i, d_j = rng.choice([1.0, 1.4], size=2)
+        near.append(make_pair(random_unit(rng), random_unit(rng), random_unit(rng),
+                              alpha_i, alpha_j, d_i, d_j, rng.uniform(0.99, 1.01)))
+    apart = separated = 0
+    for pair in pairs + near:
+        if centre_line_separates(pair):
+            assert pair["delta_ref"] >= 1.0 - 1e-12
+            separated += 1
+        apart += pair["delta_ref"] >= 1.0
+    assert separated >= 0.3 * apart
+
+
+@pytest.mark.parametrize("alpha_i, alpha_j", [(1.0, 1.0), (2.5, 2.5), (1.02, 2.5)])
+@pytest.mark.parametrize("layout", ["tip to tip", "side by side", "crossed", "T"])
+def test_centre_line_plane_is_exact_where_it_is_the_contact_normal(alpha_i, alpha_j,
+                                                                   layout):
+    """Where the centre line is normal to both surfaces at the touching point
+    (spheres; axes parallel or perpendicular to ``r``), the test decides
+    contact exactly: apart at ``delta = 1 + 1e-9``, not at ``1 - 1e-9``."""
+    rng = np.random.default_rng(8)
+    u = random_unit(rng)
+    p = perpendicular(u, rng)
+    q = np.cross(u, p)
+    ui, uj, n = {"tip to tip": (u, u, u), "side by side": (u, u, p),
+                 "crossed": (u, p, q), "T": (u, p, u)}[layout]
+    for target, expected in ((1.0 + 1e-9, True), (1.0 - 1e-9, False)):
+        pair = make_pair(ui, uj, n, alpha_i, alpha_j, 1.0, 1.4, target)
+        assert centre_line_separates(pair) == expected, (target, pair["delta_ref"])
+

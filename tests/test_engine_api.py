@@ -36,16 +36,24 @@ def test_same_seed_same_trajectory_any_thread_count(scene):
         assert np.array_equal(getattr(one, name), getattr(two, name)), name
 
 
-@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS.replace(mu=0.1)],
-                         ids=["spheres", "capped spheroids"])
+@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS.replace(mu=0.1),
+                                   SPHEROIDS.replace(alpha=2.0)],
+                         ids=["spheres", "capped spheroids", "screened spheroids"])
 def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
     """The force sum cuts the particles into blocks (one per thread): forces,
     torques and warm starts are bit for bit the same for 1, 2, 3, 7 and N
-    blocks (N: every pair stored, then summed per particle)."""
+    blocks (N: every pair stored, then summed per particle). At alpha = 2
+    the block passes visit only the pairs ``forces.screen_pairs`` keeps."""
     system = _run(scene, 20, 1)
+    assert (system._candidates.shape[0] > 0) == (scene.alpha >= 1.75)
     p = system.particles
     results = []
-    for blocks in (1, 2, 3, 7, scene.N):
+    # With alpha = 2 the last run also switches the screening off (empty
+    # candidates): it changes no result either.
+    plans = [(blocks, system._candidates) for blocks in (1, 2, 3, 7, scene.N)]
+    if system._candidates.shape[0] > 0:
+        plans.append((2, np.zeros(0, dtype=np.int64)))
+    for blocks, candidates in plans:
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
         touching = np.zeros(system.pair_count(), dtype=np.bool_)
@@ -60,9 +68,10 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
             integrate.evaluate_forces, system.pos, system.vel, system.omega, system.quat,
             np.zeros((scene.N, 3)), p.semi_major, p.semi_minor, system.row_start,
             system.partner, system._first, system._col_start, system._col_pair,
-            block_bounds, crossing, lam, touching, work, system.box_length, system.offset,
-            scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance,
-            not scene.is_sphere, scene.capped, force, torque)
+            block_bounds, crossing, lam, touching, candidates.copy(), work,
+            system.box_length, system.offset, scene.gammadot, scene.k_e, scene.k_d,
+            scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped, force,
+            torque)
         results.append((force, torque, lam, iterations))
     assert np.abs(results[0][0]).max() > 0
     for force, torque, lam, iterations in results[1:]:

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from engine.contact import sphere_contact, spheroid_contact
-from engine.forces import cross_block_pair_forces, sum_pair_forces
+from engine.forces import cross_block_pair_forces, screen_pairs, sum_pair_forces
 
 BOX = 50.0
 CENTRE = np.full(3, BOX / 2)
@@ -254,8 +254,8 @@ def test_pair_balance(capped):
                     col_start.astype(np.int64), col_pair.astype(np.int64), c["pos"],
                     c["vel"], c["omega"], c["axis"], c["a"], c["b"],
                     np.full(len(c["first"]), 0.5), BOX, 0.0, 0.0, K_E, K_D, mu, TOLERANCE,
-                    True, capped, touching, force, torque_i, torque_j, total_force,
-                    total_torque)
+                    True, capped, touching, np.zeros(len(c["first"]), dtype=np.int64),
+                    force, torque_i, torque_j, total_force, total_torque)
     big = np.abs(force).max()
     assert np.allclose(total_force.sum(axis=0), 0.0, rtol=0, atol=1e-13 * big * count)
     net = total_torque.sum(axis=0) + np.cross(c["pos"], total_force).sum(axis=0)
@@ -466,3 +466,41 @@ def test_solver_state_and_iteration_count():
     assert np.allclose(again, force, rtol=0, atol=1e-9 * np.linalg.norm(force))
     sphere = Pair.random(rng, 1.0, 0.7, spheroid=False)
     assert sphere.forces()[4] == 0
+
+
+def test_screen_keeps_every_pair_in_contact():
+    """``screen_pairs`` (which spares the force pass the pairs that cannot
+    touch) keeps every own pair in contact, by an unscreened solve, and every
+    crossing pair marked ``touching``, in increasing order; and it drops
+    pairs that overlap as bounding spheres but are apart."""
+    from engine import Scene, System
+    system = System.create(Scene(N=128, alpha=2.0, phi=0.72, gammadot=1e-3, dt=0.05))
+    p = system.particles
+    first, partner, n = system._first, system.partner, system.scene.N
+    axis = system.axis
+    end = n // 2  # particles from end on play another block: their pairs cross
+    rng = np.random.default_rng(3)
+    touching = rng.random(first.shape[0]) < 0.5
+    candidates = np.zeros(first.shape[0], dtype=np.int64)
+    count = screen_pairs(0, first.shape[0], end, first, partner, system.pos, axis,
+                         p.semi_major, p.semi_minor, system.box_length, system.offset,
+                         True, touching, candidates)
+    kept = candidates[:count]
+    assert np.all(np.diff(kept) > 0)
+    in_contact, in_reach = [], []
+    for k, (i, j) in enumerate(zip(first, partner)):
+        r = system.pos[j] - system.pos[i]
+        r -= system.box_length * np.round(r / system.box_length)  # offset is 0 here
+        delta = spheroid_contact(*r, *axis[i], *axis[j], p.semi_major[i], p.semi_minor[i],
+                                 p.semi_major[j], p.semi_minor[j], 0.5, 1e-10)[0]
+        own = j < end
+        if own and delta < 1.0:
+            in_contact.append(k)
+        if own and r @ r < (p.semi_major[i] + p.semi_major[j]) ** 2:
+            in_reach.append(k)
+    crossing_touching = np.flatnonzero(touching & (partner >= end))
+    assert system.offset == 0.0 and len(in_contact) >= 20
+    assert set(in_contact) | set(crossing_touching) <= set(kept)
+    assert set(kept) <= set(in_reach) | set(crossing_touching)
+    assert len(kept) - len(crossing_touching) < len(in_reach)
+
