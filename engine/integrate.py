@@ -74,7 +74,8 @@ def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor, row_sta
     The particles are cut into the blocks ``block_bounds`` (one per thread;
     ``forces.block_plan``): the ``crossing`` pairs first, in parallel, into
     ``pair_work`` and ``touching``, then each block's totals. The result does
-    not depend on the blocks.
+    not depend on the blocks. ``candidates`` is the scratch of the block
+    passes' pair screening, or empty for none (``forces.block_forces``).
 
     ``spheroid`` and ``capped`` are compiled as literals: one machine-code
     variant per combination, with the other branches removed."""
@@ -404,7 +405,8 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
     the next step).
     ``particle_work`` is scratch of shape ``(6, N, 3)``. The force sum runs
     over the blocks ``block_bounds`` with the ``crossing`` pairs between them
-    (``forces.block_plan``; one block per thread).
+    (``forces.block_plan``; one block per thread); ``candidates`` as in
+    ``evaluate_forces``.
 
     Returns ``(steps_done, offset, strain_since_build, rebuild_needed,
     solver_iterations)``.
