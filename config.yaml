@@ -50,23 +50,32 @@ scales:
         strain: [0.02, 0.04, 0.08, 0.16]
         N: [64, 128, 256]
 
-  # The default: every figure from real data at reduced N and shear rates.
+  # The default: every figure from real data at reduced N, on a shear-rate
+  # ladder from the study's top rate 1e-4 up to 1e-2 (docs/scales.md says
+  # what it can and cannot show). About 20 minutes on 2 cores.
   quick:
     N: 256
-    N_large: 1024
+    N_large: 512
     dt: 0.1
     integrator: heun
-    # 1e-8: within the statistical error in both cost studies, 15 % cheaper
-    # than 1e-10 (README, the cost study).
+    # 1e-8: within the statistical error in the cost studies, 15 % cheaper
+    # than 1e-10 (docs/cost-study.md).
     contact_tolerance: 1.0e-8
     seed: 1
     warmup_strain: 0.5
+    warmup_strain_chained: 0.2
     production_strain: 1.0
     sample_interval: 0.01
-    gammadots: [1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2]
+    # The ladder at phi_J(alpha) (fits to gammadot -> 0): two decades, 1-2-5.
+    gammadots: [1.0e-4, 2.0e-4, 5.0e-4, 1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2]
+    # The density sweeps (panels against phi): one rate a decade.
+    sweep_gammadots: [1.0e-4, 1.0e-3, 1.0e-2]
+    # The phi_J scans: the top of the ladder (phi_J is found where p(gammadot)
+    # behaves as for spheres at their phi_J over the same rates).
+    scan_gammadots: [1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2]
     alphas: [1.0, 1.02, 1.5, 2.0]
     alphas_wz: [1.02, 1.5, 2.0]
-    phis: [0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66]
+    phis: [0.50, 0.54, 0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66]
     phi_scan: [0.62, 0.64, 0.66, 0.68, 0.70, 0.72, 0.74]
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
@@ -84,6 +93,47 @@ scales:
         contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
         strain: [0.25, 0.5, 1.0, 2.0]
         N: [128, 256, 512]
+
+  # Between quick and paper: the study's N = 1024 and its top two decades of
+  # shear rate, 1e-6 to 1e-4, for every figure, and the aspect ratios the
+  # trends in alpha need. Overnight on a 32-core machine
+  # (`snakemake --cores 32 --config scale=workstation`; `snakemake estimate
+  # --config scale=workstation` prints its CPU hours).
+  workstation:
+    N: 1024
+    # fig 11c at N = 1024 too: larger runs at 1e-6 would take longer than
+    # the 6 hours a run may take here.
+    N_large: 1024
+    dt: 0.1
+    integrator: heun
+    contact_tolerance: 1.0e-10
+    seed: 1
+    warmup_strain: 0.5
+    warmup_strain_chained: 0.2
+    production_strain: 1.0
+    sample_interval: 0.01
+    gammadots: [1.0e-6, 2.0e-6, 5.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4]
+    scan_gammadots: [1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4]
+    alphas: [1.0, 1.02, 1.05, 1.1, 1.2, 1.3, 1.4, 1.5, 1.75, 2.0, 2.5]
+    alphas_wz: [1.02, 1.1, 1.5, 2.0, 2.5]
+    phis: [0.50, 0.54, 0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66]
+    phi_scan: [0.65, 0.66, 0.67, 0.68, 0.69, 0.70, 0.71, 0.72]
+    phi_J: {"1.0": 0.648, "1.02": 0.652}
+    mu_capped: 0.1
+    chain_init: true
+    # The cost-accuracy study at the study's N and top rate (as at the paper scale).
+    cost:
+      alpha: 1.02
+      gammadot: 1.0e-4
+      warmup_strain: 0.5
+      sample_interval: 0.01
+      reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
+                  N: 1024}
+      vary:
+        dt: [0.025, 0.05, 0.1, 0.2, 0.3]
+        contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        strain: [0.25, 0.5, 1.0, 2.0]
+        N: [256, 1024, 4096]
 
   # The full study of FIGURES.md, for a cluster.
   paper:

@@ -57,7 +57,38 @@ for needed in (1.0, 1.02):
     if needed not in S["alphas"]:
         _config_error(f"scales.{SCALE}.alphas must contain {needed}")
 
+#: The full shear-rate ladder: every run at phi_J(alpha) (the gammadot -> 0 fits)
+#: and at phi = 0.648 (fig 9b) has all of it.
 RATES = sorted(S["gammadots"])
+#: The rates of the panels drawn against phi (the density sweeps of alpha
+#: 1.00 and 1.02, with and without the cap): a subset of the ladder.
+SWEEP_RATES = sorted(S.get("sweep_gammadots", RATES))
+#: The rates of the phi_J scans: the top of the ladder (so a scan run chains
+#: from the same higher rate whether or not its density turns out to be
+#: phi_J).
+SCAN_RATES = sorted(S.get("scan_gammadots", RATES))
+#: The swept aspect ratios (fig 2, 3, 4, 7, 9b, 10).
+SWEPT_ALPHAS = (1.0, 1.02)
+
+
+def _check_rates():
+    def same(a, b):
+        return math.isclose(a, b, rel_tol=1e-9)
+
+    for name, rates in (("sweep_gammadots", SWEEP_RATES), ("scan_gammadots", SCAN_RATES)):
+        stray = [g for g in rates if not any(same(g, r) for r in RATES)]
+        if stray:
+            _config_error(f"scales.{SCALE}.{name}: {stray[0]:g} is not one of gammadots")
+    top = RATES[len(RATES) - len(SCAN_RATES):]
+    if not all(same(a, b) for a, b in zip(SCAN_RATES, top)):
+        _config_error(f"scales.{SCALE}.scan_gammadots must be the highest "
+                      f"{len(SCAN_RATES)} of gammadots (a scan run then chains from the "
+                      f"same rate whether or not its density is phi_J)")
+    if SWEEP_RATES != RATES:
+        for alpha in SWEPT_ALPHAS:
+            if configured_phi_J(alpha) is None:
+                _config_error(f"scales.{SCALE}.sweep_gammadots differs from gammadots, "
+                              f"so phi_J({alpha:g}) must be configured (scales.{SCALE}.phi_J)")
 
 
 def _uses_conda():
@@ -110,15 +141,15 @@ def run_path(alpha, phi, gammadot, mu=math.inf, N=None):
                            N=S["N"] if N is None else N)
 
 
-def nearest_rate(target):
-    """The scale's shear rate nearest ``target`` on a log scale."""
-    return min(RATES, key=lambda g: abs(math.log(g / target)))
+def nearest_rate(target, rates=None):
+    """The sweep rate (or one of ``rates``) nearest ``target`` on a log scale."""
+    return min(rates or SWEEP_RATES, key=lambda g: abs(math.log(g / target)))
 
 
 def spanning_rates():
-    """Lowest, middle and highest rate: the scale's stand-in for fig 2's
+    """Lowest, middle and highest sweep rate: the scale's stand-in for fig 2's
     1e-8, 1e-6, 1e-4."""
-    return sorted({RATES[0], RATES[len(RATES) // 2], RATES[-1]})
+    return sorted({SWEEP_RATES[0], SWEEP_RATES[len(SWEEP_RATES) // 2], SWEEP_RATES[-1]})
 
 
 def configured_phi_J(alpha):
@@ -126,6 +157,9 @@ def configured_phi_J(alpha):
         if abs(float(key) - float(alpha)) < 1e-9:
             return value
     return None
+
+
+_check_rates()
 
 
 def phi_J_path(alpha):
@@ -151,12 +185,58 @@ def phi_J_runs(alpha):
     reference exponent q of MODEL.md Section 6)."""
     if configured_phi_J(alpha) is not None:
         return []
-    scan = [run_path(alpha, phi, g) for phi in S["phi_scan"] for g in RATES]
-    reference = configured_phi_J(1.0)
-    sphere_phis = set(S["phis"]) | ({reference} if reference is not None
-                                     else set(S["phi_scan"]))
-    reference_runs = [run_path(1.0, phi, g) for phi in sorted(sphere_phis) for g in RATES]
+    scan = [run_path(alpha, phi, g) for phi in S["phi_scan"] for g in SCAN_RATES]
+    reference_runs = [run_path(1.0, phi, g) for phi in sorted(sphere_reference_phis())
+                      for g in SCAN_RATES]
     return scan + reference_runs
+
+
+def sphere_reference_phis():
+    """Sphere densities whose pressures give the reference exponent q of the
+    equal-exponent criterion (at phi_J(1.00) and around it)."""
+    reference = configured_phi_J(1.0)
+    return set(S["phis"]) | ({reference} if reference is not None else set(S["phi_scan"]))
+
+
+def scanned_alphas():
+    """The aspect ratios whose phi_J is determined from a scan."""
+    return [a for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))
+            if configured_phi_J(a) is None]
+
+
+def scene_rates(alpha, phi, mu, N, gammadot):
+    """The shear rates run at one scene, decided from the configuration alone
+    (no phi_J determination needed): the ladder at phi_J(alpha), at phi =
+    0.648 and for the large-N runs; the sweep rates on the density sweeps;
+    the scan rates on the phi_J scans and the spheres' reference densities.
+    A rate of the ladder that no role asks for marks a ladder run (the run
+    at a determined phi_J that falls on a scan density)."""
+    def near(a, b):
+        return math.isclose(a, b, rel_tol=0, abs_tol=1e-9)
+
+    rates = set()
+    capped = not math.isinf(mu)
+    standard_N = int(N) == int(S["N"])
+    if not standard_N:
+        rates |= set(RATES)
+    swept = any(near(alpha, a) for a in SWEPT_ALPHAS) and any(near(phi, p) for p in S["phis"])
+    if standard_N and swept and (not capped or near(alpha, 1.02)):
+        rates |= set(SWEEP_RATES)
+    if standard_N and not capped:
+        configured = configured_phi_J(alpha)
+        if configured is not None and near(phi, round(configured, 3)):
+            rates |= set(RATES)
+        if any(near(alpha, a) for a in SWEPT_ALPHAS) and near(phi, 0.648):
+            rates |= set(RATES)
+        if near(alpha, 1.0) and scanned_alphas() \
+                and any(near(phi, p) for p in sphere_reference_phis()):
+            rates |= set(SCAN_RATES)
+        if configured is None:
+            on_scan = any(near(phi, p) for p in S["phi_scan"])
+            rates |= set(SCAN_RATES) if on_scan else set(RATES)
+    if not any(math.isclose(gammadot, g, rel_tol=1e-9) for g in rates):
+        rates = set(RATES)
+    return sorted(rates)
 
 
 def runs_for(figure, phi_J=phi_J_of):
@@ -166,23 +246,24 @@ def runs_for(figure, phi_J=phi_J_of):
     a_sphere, a_ellipsoid = 1.0, 1.02
     by_phi = lambda alphas, phis, rates, mu=math.inf: [
         run_path(a, p, g, mu) for a in alphas for p in phis for g in rates]
+    sweep = SWEEP_RATES
     at_phi_J = lambda alphas, N=None: [
         run_path(a, phi_J(a), g, N=N) for a in alphas for g in RATES]
     reference = nearest_rate(1e-5)
     if figure == "fig2":
         return by_phi([a_sphere, a_ellipsoid], S["phis"], spanning_rates())
     if figure == "fig3":
-        return (by_phi([a_sphere, a_ellipsoid], S["phis"], RATES)
+        return (by_phi([a_sphere, a_ellipsoid], S["phis"], sweep)
                 + at_phi_J([a_ellipsoid]))
     if figure == "fig4":
         dense = [p for p in S["phis"] if p >= 0.60]
-        return by_phi([a_sphere], dense, [reference]) + by_phi([a_ellipsoid], dense, RATES)
+        return by_phi([a_sphere], dense, [reference]) + by_phi([a_ellipsoid], dense, sweep)
     if figure in ("fig5", "fig6"):
         return at_phi_J(S["alphas"])
     if figure == "fig7":
         dense = [p for p in S["phis"] if p >= 0.58]
-        return (by_phi([a_ellipsoid], dense, RATES)
-                + by_phi([a_ellipsoid], dense, RATES, S["mu_capped"]))
+        return (by_phi([a_ellipsoid], dense, sweep)
+                + by_phi([a_ellipsoid], dense, sweep, S["mu_capped"]))
     if figure == "fig8":
         return at_phi_J([a_sphere, a_ellipsoid])
     if figure == "fig9":
@@ -190,7 +271,7 @@ def runs_for(figure, phi_J=phi_J_of):
                                                           [0.648], RATES)
     if figure == "fig10":
         loose = [p for p in S["phis"] if p >= 0.50]
-        return by_phi([a_sphere], loose, [reference]) + by_phi([a_ellipsoid], loose, RATES)
+        return by_phi([a_sphere], loose, [reference]) + by_phi([a_ellipsoid], loose, sweep)
     if figure == "fig11":
         return at_phi_J(S["alphas"]) + at_phi_J(S["alphas_wz"], N=S["N_large"])
     raise ValueError(f"unknown figure {figure}")
@@ -215,16 +296,28 @@ def phi_J_inputs(figure):
 
 
 def init_from(wildcards):
-    """The steady state at the next higher rate, if chaining is on."""
+    """The steady state at the next higher rate of the scene's rates
+    (scene_rates), if chaining is on."""
     if not S["chain_init"]:
         return []
     rate = float(wildcards.gammadot)
-    higher = [g for g in RATES if g > rate * (1 + 1e-9)]
+    rates = scene_rates(float(wildcards.alpha), float(wildcards.phi), float(wildcards.mu),
+                        int(wildcards.N), rate)
+    higher = [g for g in rates if g > rate * (1 + 1e-9)]
     if not higher:
         return []
     return [RUN_PATH.format(scale=wildcards.scale, alpha=wildcards.alpha,
                             phi=wildcards.phi, gammadot=fmt_rate(higher[0]),
                             mu=wildcards.mu, N=wildcards.N)]
+
+
+def run_warmup(wildcards):
+    """The discarded warm-up strain of a grid run: shorter when it starts from
+    the steady state at the next higher rate (warmup_strain_chained) than
+    from a fresh, relaxed start (warmup_strain)."""
+    if init_from(wildcards):
+        return S.get("warmup_strain_chained", S["warmup_strain"])
+    return S["warmup_strain"]
 
 
 # Measured engine speed (particle-steps per CPU second), one file for every
@@ -239,7 +332,7 @@ def expected_minutes(wildcards):
     over the measured speed, with a safety factor)."""
     return cost_model.expected_minutes(SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
-        S["integrator"], S["warmup_strain"], S["production_strain"]))
+        S["integrator"], run_warmup(wildcards), S["production_strain"]))
 
 
 #: Runs expected to take at most this many minutes share one cluster
@@ -306,7 +399,7 @@ def run_settings(path):
     return {"path": path, "alpha": float(w.alpha), "phi": float(w.phi),
             "gammadot": float(w.gammadot), "mu": float(w.mu), "N": int(w.N),
             "dt": S["dt"], "integrator": S["integrator"],
-            "warmup_strain": S["warmup_strain"], "strain": S["production_strain"]}
+            "warmup_strain": run_warmup(w), "strain": S["production_strain"]}
 
 
 def with_init_chain(paths):

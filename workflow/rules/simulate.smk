@@ -33,7 +33,7 @@ rule run:
         integrator=S["integrator"],
         tolerance=S["contact_tolerance"],
         seed=S["seed"],
-        warmup=S["warmup_strain"],
+        warmup=run_warmup,
         strain=S["production_strain"],
         interval=S["sample_interval"],
     shell:

@@ -39,7 +39,14 @@ $defs:
       integrator: {enum: [heun, verlet]}
       contact_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.1}
       seed: {type: integer, minimum: 0}
-      warmup_strain: {type: number, minimum: 0}
+      warmup_strain: {type: number, minimum: 0,
+                      description: discarded strain of a run from a fresh, relaxed start}
+      warmup_strain_chained:
+        type: number
+        minimum: 0
+        description: >-
+          discarded strain of a run that starts from the steady state at the next
+          higher rate (chain_init); default warmup_strain
       production_strain: {type: number, exclusiveMinimum: 0}
       sample_interval: {type: number, exclusiveMinimum: 0}
       gammadots:
@@ -47,7 +54,25 @@ $defs:
         minItems: 1
         uniqueItems: true
         items: {$ref: "#/$defs/rate"}
-        description: shear rates of the study, any order
+        description: >-
+          the shear-rate ladder, any order: every run at phi_J(alpha) (the
+          gammadot -> 0 fits) has all of it
+      sweep_gammadots:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/rate"}
+        description: >-
+          rates of the panels drawn against phi (a subset of gammadots; default
+          all of them); needs phi_J of 1.0 and 1.02 configured
+      scan_gammadots:
+        type: array
+        minItems: 4
+        uniqueItems: true
+        items: {$ref: "#/$defs/rate"}
+        description: >-
+          rates of the phi_J scans: the highest entries of gammadots (default all
+          of them; at least 4 for the local fits of analysis/jamming.py)
       alphas:
         type: array
         minItems: 1
