@@ -1,0 +1,264 @@
+"""The study's reported values and statements, as the project carries them.
+
+``analysis/study.yaml`` (shipped with the package) lists every number (S1..)
+and trend (A1..) of the study's text with where it was measured, where the
+study states it, the regime our data must reach to test it and the test
+itself (its format is described at the top of the file). This module loads
+and validates it; ``analysis.compare`` applies the tests and the figures
+draw the published values through :meth:`Study.value`. Pure Python (PyYAML).
+
+Every problem is a :class:`StudyError` naming the row and the key.
+"""
+from dataclasses import dataclass
+import math
+from importlib import resources
+from pathlib import Path
+
+#: Test kinds and what their ``study`` entry is.
+NUMBER_TESTS = ("equal", "above", "below")
+INTERVAL_TESTS = ("within", "peak", "trough", "kink")
+TESTS = NUMBER_TESTS + INTERVAL_TESTS + ("slope",)
+SOURCES = ("runs", "extrapolated", "phi_J")
+RATE_CHOICES = ("all", "lowest", "highest", "lowest_common")
+NEED_KEYS = ("max_rate", "lowest_rate_max", "highest_rate_min", "why")
+SELECT_KEYS = {"from", "variable", "sign", "alpha", "alpha_min", "alpha_max", "phi",
+               "phi_min", "phi_max", "phi_below", "mu", "N", "rate", "field",
+               "configured"}
+ROW_KEYS = {"id", "kind", "quantity", "where", "measured", "stated", "stated_in", "needs",
+            "checks"}
+CHECK_KEYS = {"label", "study", "at", "test", "margin", "x", "values", "needs"}
+
+
+class StudyError(ValueError):
+    """The study file is missing or malformed (one line naming the problem)."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """One test of a row: ``values`` says which of our numbers, ``test`` how
+    they are compared with ``study``; ``needs`` is the row's merged with the
+    check's own."""
+
+    label: str
+    study: object
+    test: str
+    values: dict
+    needs: dict
+    margin: str = "rule"
+    x: str = "alpha"
+    at: float = math.nan
+
+
+@dataclass(frozen=True)
+class Row:
+    id: str
+    kind: str
+    quantity: str
+    where: str
+    measured: dict
+    stated: str
+    stated_in: str
+    checks: tuple
+
+
+@dataclass(frozen=True)
+class Study:
+    N: int
+    rates: tuple
+    rows: tuple
+    path: str
+
+    @property
+    def ids(self):
+        return [row.id for row in self.rows]
+
+    def row(self, row_id):
+        for row in self.rows:
+            if row.id == row_id:
+                return row
+        raise StudyError(f"study: no row {row_id!r} in {self.path}")
+
+    def value(self, row_id, variable):
+        """The study's number for ``variable`` in row ``row_id``, in the sign
+        convention of the dataset variable (a row stating ``-gRT0 = 0.045``
+        gives ``-0.045`` for ``gRT``)."""
+        for check in self.row(row_id).checks:
+            values = check.values
+            if values.get("variable") == variable and check.test in NUMBER_TESTS:
+                return float(check.study) * float(values.get("sign", 1))
+        raise StudyError(f"study: row {row_id} has no number for {variable!r}")
+
+
+def default_path():
+    return resources.files("analysis").joinpath("study.yaml")
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise StudyError(f"study: {where} must be a number, got {value!r}")
+    return float(value)
+
+
+def _check_select(spec, where, top=True):
+    if not isinstance(spec, dict):
+        raise StudyError(f"study: {where} must be a mapping, got {spec!r}")
+    if "ratio" in spec:
+        if set(spec) - {"ratio", "pair"}:
+            raise StudyError(f"study: {where}: a ratio takes only 'ratio' and 'pair'")
+        parts = spec["ratio"]
+        if not isinstance(parts, list) or len(parts) != 2:
+            raise StudyError(f"study: {where}.ratio must be [numerator, denominator]")
+        pair = spec.get("pair", [])
+        if not isinstance(pair, list) or set(pair) - {"alpha", "phi", "gammadot"}:
+            raise StudyError(f"study: {where}.pair must list keys of alpha, phi, gammadot")
+        for k, part in enumerate(parts):
+            _check_select(part, f"{where}.ratio[{k}]", top=False)
+        return
+    if "exponent" in spec:
+        if set(spec) != {"exponent"}:
+            raise StudyError(f"study: {where}: an exponent takes only 'exponent'")
+        _check_select(spec["exponent"], f"{where}.exponent", top=False)
+        if spec["exponent"]["from"] != "runs":
+            raise StudyError(f"study: {where}.exponent must come from runs")
+        return
+    unknown = set(spec) - SELECT_KEYS
+    if unknown:
+        raise StudyError(f"study: {where}: unknown key(s) {', '.join(sorted(unknown))}")
+    source = spec.get("from")
+    if source not in SOURCES:
+        raise StudyError(f"study: {where}.from must be one of {', '.join(SOURCES)}, got "
+                         f"{source!r}")
+    if source != "phi_J" and not isinstance(spec.get("variable"), str):
+        raise StudyError(f"study: {where}.variable must name a dataset variable")
+    if source == "extrapolated" and spec.get("phi") in (None, "lowest"):
+        raise StudyError(f"study: {where}.phi must be phi_J or a number for a fit")
+    if "sign" in spec and spec["sign"] not in (1, -1):
+        raise StudyError(f"study: {where}.sign must be 1 or -1")
+    alpha = spec.get("alpha", "all")
+    if not (alpha in ("all", "ellipsoids") or isinstance(alpha, (int, float, list))):
+        raise StudyError(f"study: {where}.alpha must be a number, a list, all or ellipsoids")
+    for value in (alpha if isinstance(alpha, list) else []):
+        _number(value, f"{where}.alpha")
+    phi = spec.get("phi")
+    if phi is not None and phi not in ("phi_J", "lowest"):
+        _number(phi, f"{where}.phi")
+    for key in ("alpha_min", "alpha_max", "phi_min", "phi_max", "phi_below", "mu"):
+        if key in spec:
+            _number(spec[key], f"{where}.{key}")
+    rate = spec.get("rate", "all")
+    if isinstance(rate, dict):
+        if set(rate) != {"nearest"}:
+            raise StudyError(f"study: {where}.rate must be {{nearest: r}} or one of "
+                             f"{', '.join(RATE_CHOICES)}")
+        _number(rate["nearest"], f"{where}.rate.nearest")
+    elif rate not in RATE_CHOICES:
+        raise StudyError(f"study: {where}.rate must be {{nearest: r}} or one of "
+                         f"{', '.join(RATE_CHOICES)}, got {rate!r}")
+    if spec.get("field", "phi_J") not in ("phi_J", "phi_J_used"):
+        raise StudyError(f"study: {where}.field must be phi_J or phi_J_used")
+
+
+def _needs(raw, where):
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict) or set(raw) - set(NEED_KEYS):
+        raise StudyError(f"study: {where}.needs takes only {', '.join(NEED_KEYS)}")
+    needs = {}
+    for key, value in raw.items():
+        needs[key] = str(value) if key == "why" else _number(value, f"{where}.needs.{key}")
+    if len(needs) > ("why" in needs) and "why" not in needs:
+        raise StudyError(f"study: {where}.needs must say why")
+    return needs
+
+
+def _check(raw, row_needs, where):
+    if not isinstance(raw, dict):
+        raise StudyError(f"study: {where} must be a mapping")
+    unknown = set(raw) - CHECK_KEYS
+    if unknown:
+        raise StudyError(f"study: {where}: unknown key(s) {', '.join(sorted(unknown))}")
+    for key in ("label", "study", "test", "values"):
+        if key not in raw:
+            raise StudyError(f"study: {where} has no {key}")
+    test = raw["test"]
+    if test not in TESTS:
+        raise StudyError(f"study: {where}.test must be one of {', '.join(TESTS)}, got "
+                         f"{test!r}")
+    study = raw["study"]
+    if test in NUMBER_TESTS:
+        study = _number(study, f"{where}.study")
+    elif test in INTERVAL_TESTS:
+        if not (isinstance(study, list) and len(study) == 2):
+            raise StudyError(f"study: {where}.study must be [lo, hi] for test {test}")
+        study = tuple(_number(v, f"{where}.study") for v in study)
+        if study[0] > study[1]:
+            raise StudyError(f"study: {where}.study [lo, hi] has lo > hi")
+    elif study not in ("negative", "positive"):
+        raise StudyError(f"study: {where}.study must be negative or positive for a slope")
+    if test in ("peak", "trough", "kink"):
+        at = _number(raw.get("at"), f"{where}.at")
+    else:
+        at = math.nan
+    margin = raw.get("margin", "rule")
+    if margin not in ("rule", "significant"):
+        raise StudyError(f"study: {where}.margin must be rule or significant")
+    x = raw.get("x", "alpha")
+    if x not in ("alpha", "phi", "log_rate"):
+        raise StudyError(f"study: {where}.x must be alpha, phi or log_rate")
+    _check_select(raw["values"], f"{where}.values")
+    needs = {**row_needs, **_needs(raw.get("needs"), where)}
+    return Check(label=str(raw["label"]), study=study, test=test, values=raw["values"],
+                 needs=needs, margin=margin, x=x, at=at)
+
+
+def load(path=None):
+    """The study (validated) from ``path``, default the packaged study.yaml."""
+    import yaml
+
+    path = default_path() if path is None else Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, FileNotFoundError) as error:
+        raise StudyError(f"study: cannot read {path}: {error.strerror or error}") from None
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise StudyError(f"study: {path} is not valid YAML: "
+                         f"{' '.join(str(error).split())}") from None
+    if not isinstance(document, dict) or not isinstance(document.get("rows"), list):
+        raise StudyError(f"study: {path} has no list 'rows'")
+    head = document.get("study") or {}
+    try:
+        N = int(head["N"])
+        rates = tuple(_number(r, "study.rates") for r in head["rates"])
+    except (KeyError, TypeError, ValueError):
+        raise StudyError(f"study: {path} needs study: {{N: ..., rates: [lo, hi]}}") from None
+    rows, seen = [], set()
+    for k, raw in enumerate(document["rows"]):
+        if not isinstance(raw, dict) or not isinstance(raw.get("id"), str):
+            raise StudyError(f"study: row {k} of {path} has no id")
+        where = f"row {raw['id']}"
+        if raw["id"] in seen:
+            raise StudyError(f"study: {where} appears twice")
+        seen.add(raw["id"])
+        unknown = set(raw) - ROW_KEYS
+        if unknown:
+            raise StudyError(f"study: {where}: unknown key(s) {', '.join(sorted(unknown))}")
+        for key in ("kind", "quantity", "where", "measured", "stated", "stated_in", "checks"):
+            if key not in raw:
+                raise StudyError(f"study: {where} has no {key}")
+        if raw["kind"] not in ("number", "trend"):
+            raise StudyError(f"study: {where}.kind must be number or trend")
+        if not isinstance(raw["measured"], dict) or \
+                set(raw["measured"]) != {"alpha", "phi", "gammadot"}:
+            raise StudyError(f"study: {where}.measured must give alpha, phi and gammadot")
+        if not isinstance(raw["checks"], list) or not raw["checks"]:
+            raise StudyError(f"study: {where}.checks must be a non-empty list")
+        needs = _needs(raw.get("needs"), where)
+        checks = tuple(_check(c, needs, f"{where} check {j}")
+                       for j, c in enumerate(raw["checks"]))
+        rows.append(Row(id=raw["id"], kind=raw["kind"], quantity=str(raw["quantity"]),
+                        where=str(raw["where"]), measured=dict(raw["measured"]),
+                        stated=str(raw["stated"]), stated_in=str(raw["stated_in"]),
+                        checks=checks))
+    return Study(N=N, rates=rates, rows=tuple(rows), path=str(path))
