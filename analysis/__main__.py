@@ -8,6 +8,8 @@
         [--current JSON] --csv OUT.csv [--summary OUT.md]
     python -m analysis record-unstable --log RUN.log --out RUN.nc
     python -m analysis engine-speed BENCH.jsonl --command C --machine M --out SPEED.yaml
+    python -m analysis compare --runs R.nc --extrapolations E.nc --phi-j P.nc \
+        --scale NAME --csv OUT.csv --md OUT.md [--study STUDY.yaml]
 
 Each prints a one-line error and exits 2 on bad input.
 """
@@ -17,7 +19,9 @@ import sys
 from . import aggregate as aggregation
 
 #: Quantities the figures extrapolate to gammadot -> 0 (FIGURES.md 3c, 6, 11).
-EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p")
+#: gRT for the study's -gRT0 (analysis/study.yaml, S7).
+EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
+                "gRT")
 
 
 def _aggregate(args):
@@ -145,27 +149,65 @@ def _engine_speed(args):
     print(f"wrote {len(document['speeds'])} speeds into {args.out}")
 
 
+def _compare(args):
+    import os
+
+    from . import compare, study
+
+    reference = study.load(args.study)
+    runs = aggregation.open_dataset(args.runs, "compare: runs file")
+    extrapolations = aggregation.open_dataset(args.extrapolations,
+                                              "compare: extrapolations file")
+    phi_J = aggregation.open_dataset(args.phi_j, "compare: phi_J file")
+    data = compare.Datasets(runs, extrapolations, phi_J,
+                            names=(args.runs, args.extrapolations, args.phi_j))
+    rows = compare.compare(reference, data)
+    text = compare.markdown(rows, args.scale, reference, data.rates(), data.N,
+                            inputs=[args.runs, args.extrapolations, args.phi_j])
+    for path in (args.csv, args.md):
+        folder = os.path.dirname(path) or "."
+        if not os.path.isdir(folder):
+            raise ValueError(f"compare: cannot write {path}: folder {folder} does not exist")
+    tmp_csv, tmp_md = f"{args.csv}.tmp{os.getpid()}", f"{args.md}.tmp{os.getpid()}"
+    try:
+        compare.write_csv(rows, tmp_csv)
+        with open(tmp_md, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp_csv, args.csv)
+        os.replace(tmp_md, args.md)
+    finally:
+        for tmp in (tmp_csv, tmp_md):
+            if os.path.exists(tmp):
+                os.remove(tmp)
+    counts = {}
+    for row in rows:
+        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
+    print(f"compared {len(rows)} rows ({', '.join(f'{n} {v}' for v, n in counts.items())}) "
+          f"into {args.csv} and {args.md}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("aggregate", help="stack run files into one dataset")
-    p.add_argument("out")
-    p.add_argument("runs", nargs="+")
+    p.add_argument("out", help="the aggregate to write (netCDF, runs along 'run')")
+    p.add_argument("runs", nargs="+", help="run files of python -m engine run")
     p.set_defaults(handler=_aggregate)
     p = sub.add_parser("extrapolate", help="fit Q0 + a gammadot^b for every quantity")
-    p.add_argument("runs")
-    p.add_argument("out")
+    p.add_argument("runs", help="an aggregate of runs (python -m analysis aggregate)")
+    p.add_argument("out", help="the fits to write (netCDF over alpha, phi, mu, N)")
     p.set_defaults(handler=_extrapolate)
     p = sub.add_parser("phi-j", help="phi_J at one alpha: configured or from runs")
-    p.add_argument("--alpha", required=True)
+    p.add_argument("--alpha", required=True, help="the aspect ratio")
     p.add_argument("--configured-json", default="{}",
                    help='configured values, e.g. \'{"1.0": 0.648}\'')
-    p.add_argument("--out", required=True)
-    p.add_argument("runs", nargs="*")
+    p.add_argument("--out", required=True, help="the phi_J file to write (netCDF)")
+    p.add_argument("runs", nargs="*",
+                   help="run files of the density scan (none if phi_J is configured)")
     p.set_defaults(handler=_phi_j)
     p = sub.add_parser("merge-phi-j", help="concatenate phi_J files along alpha")
-    p.add_argument("out")
-    p.add_argument("parts", nargs="+")
+    p.add_argument("out", help="the merged file to write (netCDF)")
+    p.add_argument("parts", nargs="+", help="phi_J files of python -m analysis phi-j")
     p.set_defaults(handler=_merge_phi_j)
     p = sub.add_parser("cost-table", help="the cost-accuracy study's table and summary")
     p.add_argument("--plan", required=True,
@@ -175,20 +217,34 @@ def main(argv=None):
                    help="production strain of the scale's standard runs")
     p.add_argument("--current", default=None,
                    help="JSON of the scale's dt, integrator, contact_tolerance")
-    p.add_argument("--csv", required=True)
+    p.add_argument("--csv", required=True, help="the table to write (CSV)")
     p.add_argument("--summary", default=None, help="markdown summary file")
     p.set_defaults(handler=_cost_table)
     p = sub.add_parser("record-unstable",
                        help="mark a run that the engine stopped as unstable (exit 3)")
-    p.add_argument("--log", required=True)
-    p.add_argument("--out", required=True)
+    p.add_argument("--log", required=True, help="the run's log with the engine's message")
+    p.add_argument("--out", required=True, help="the marker file to write in place of "
+                                                "the run's output")
     p.set_defaults(handler=_record_unstable)
     p = sub.add_parser("engine-speed", help="speed table (YAML) from engine bench output")
     p.add_argument("bench", help="JSON lines of python -m engine bench")
     p.add_argument("--command", required=True, help="the bench command that was run")
     p.add_argument("--machine", required=True, help="where it ran (CPU, threads)")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, help="the speed file to write (YAML)")
     p.set_defaults(handler=_engine_speed)
+    p = sub.add_parser("compare", help="our results against the study's reported values "
+                                       "and trends (analysis/study.yaml)")
+    p.add_argument("--runs", required=True, help="runs.nc, the aggregate of every run")
+    p.add_argument("--extrapolations", required=True,
+                   help="extrapolations.nc, the fits Q0 + a gammadot^b")
+    p.add_argument("--phi-j", required=True, help="phi_J.nc, phi_J of every alpha")
+    p.add_argument("--scale", required=True, help="name of the scale (for the header)")
+    p.add_argument("--csv", required=True, help="the table to write (CSV)")
+    p.add_argument("--md", required=True, help="the table to write (Markdown)")
+    p.add_argument("--study", default=None,
+                   help="the study's values and tests (default: the packaged "
+                        "analysis/study.yaml)")
+    p.set_defaults(handler=_compare)
     args = parser.parse_args(argv)
     try:
         args.handler(args)
