@@ -4,6 +4,7 @@
 #   snakemake --cores 2 fig4                     # one figure and only its runs
 #   snakemake --cores 2 --config scale=smoke     # tiny runs, whole DAG
 #   snakemake --cores 2 cost                     # the cost-accuracy study
+#   snakemake --cores 2 compare                  # results against the study's
 #   snakemake --cores 1 estimate --config scale=paper   # CPU hours, nothing run
 #
 # Rules live in workflow/rules/; the code they call is the installed package
@@ -31,3 +32,4 @@ rule all:
         f"results/{SCALE}/extrapolations.nc",
         f"results/{SCALE}/phi_J.nc",
         rules.cost.input,
+        rules.compare.output,

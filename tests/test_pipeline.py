@@ -113,6 +113,19 @@ def test_smoke_datasets_have_the_expected_variables(smoke):
         assert 1.0 in phi_J["alpha"].values and 1.02 in phi_J["alpha"].values
 
 
+def test_smoke_comparison_has_a_row_for_every_study_entry(smoke):
+    import csv
+
+    from analysis.compare import VERDICTS
+    from analysis.study import load
+
+    with open(smoke / "comparison.csv", newline="") as handle:
+        table = list(csv.DictReader(handle))
+    assert [row["id"] for row in table] == load().ids
+    assert all(row["verdict"] in VERDICTS for row in table)
+    assert (smoke / "comparison.md").read_text().startswith("# Comparison with the study")
+
+
 def test_smoke_figure_through_generic_cluster_executor(tmp_path):
     """The cluster path without a cluster: Snakemake's generic cluster
     executor with a fake submit command that runs each job script at once

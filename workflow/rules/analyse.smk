@@ -1,4 +1,5 @@
-# From run files to datasets: aggregation, phi_J, extrapolation to gammadot -> 0.
+# From run files to datasets: aggregation, phi_J, extrapolation to gammadot -> 0,
+# and the comparison of the results with the study's (analysis/study.yaml).
 #
 # Each figure gets its own aggregate of exactly the runs it needs, so a figure
 # target runs only its own simulations; runs.nc, extrapolations.nc and
@@ -95,3 +96,28 @@ rule phi_J_all:
         python=PYTHON,
     shell:
         "{params.python} -m analysis merge-phi-j {output} {input} > {log} 2>&1"
+
+
+# The `compare` target itself (no wildcards): the table of our results against
+# every number and trend of the study, for this scale.
+rule compare:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        runs=f"results/{SCALE}/runs.nc",
+        extrapolations=f"results/{SCALE}/extrapolations.nc",
+        phi_J=f"results/{SCALE}/phi_J.nc",
+        study=os.path.join(workflow.basedir, "analysis", "study.yaml"),
+    output:
+        csv=f"results/{SCALE}/comparison.csv",
+        md=f"results/{SCALE}/comparison.md",
+    log:
+        f"results/{SCALE}/logs/compare.log",
+    params:
+        python=PYTHON,
+        scale=SCALE,
+    shell:
+        "{params.python} -m analysis compare --runs {input.runs}"
+        " --extrapolations {input.extrapolations} --phi-j {input.phi_J}"
+        " --study {input.study} --scale {params.scale} --csv {output.csv}"
+        " --md {output.md} > {log} 2>&1"

@@ -1,6 +1,7 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
 # targets. The figure's module is an input, so editing it redraws that figure
-# and nothing else; editing the shared style (figures/common.py) redraws all.
+# and nothing else; editing the shared style (figures/common.py) or the study's
+# published values (analysis/study.yaml, drawn as references) redraws all.
 
 
 rule figure:
@@ -12,6 +13,7 @@ rule figure:
         phi_J=lambda wc: phi_J_inputs(wc.figure),
         code=os.path.join(workflow.basedir, "figures", "{figure}.py"),
         style=os.path.join(workflow.basedir, "figures", "common.py"),
+        study=os.path.join(workflow.basedir, "analysis", "study.yaml"),
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
         png="results/{scale}/figures/{figure}.png",
