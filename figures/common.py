@@ -12,10 +12,14 @@ the data); legends and printed values placed clear of the data; log axes that
 span less than a decade labelled in plain numbers; widths for a two-column
 paper; vector PDF plus PNG. Curves that are one per aspect ratio (not per
 rate) take ``alpha_color``. Extrapolated values: filled with error bars where
-the fit converged, open (and dotted fit curves) where it did not. A panel
-whose data the scale did not produce says so instead of failing.
+the fit converged, open (and dotted fit curves) where it did not. The
+study's published values (analysis/study.yaml) are grey stars labelled
+"study" (``study_mark``), on the left edge of a rate axis for a value at
+gammadot -> 0. A panel whose data the scale did not produce says so instead
+of failing.
 """
 import dataclasses
+import functools
 import math
 
 import matplotlib
@@ -247,10 +251,45 @@ def phi_J_line(ax, data, alpha, x=None):
         ax.axvline(x, color="0.3", ls="--", lw=0.8)
 
 
-def reference_line(ax, y, label):
-    """A horizontal reference value (dash-dotted, unlike fits that did not
-    converge, which are dotted)."""
-    ax.axhline(y, color="0.5", ls="-.", lw=0.8, label=label)
+STUDY_STYLE = {"marker": "*", "ms": 9, "mec": "k", "mew": 0.5, "ls": "none", "zorder": 5}
+STUDY_COLOR = "0.6"
+
+
+@functools.lru_cache(maxsize=1)
+def _study():
+    from analysis.study import load
+
+    return load()
+
+
+def study_value(row_id, variable):
+    """The study's published value of ``variable`` in row ``row_id`` of
+    analysis/study.yaml, in the dataset variable's sign (S7's ``-gRT0 =
+    0.045`` is ``-0.045`` for ``gRT``)."""
+    return _study().value(row_id, variable)
+
+
+def study_last(handles, labels):
+    """Legend entries with the study's references moved to the end."""
+    order = sorted(range(len(labels)), key=lambda k: labels[k].startswith("study"))
+    return [handles[k] for k in order], [labels[k] for k in order]
+
+
+def study_mark(ax, y, x=None, label="study", color=STUDY_COLOR):
+    """The study's published value as a star with a black edge, labelled
+    ``label`` (which starts with "study"): at ``(x, y)``, or, with ``x``
+    None, on the left edge of the panel (the gammadot -> 0 end of a rate
+    axis). A y range already fixed (``plot_extrapolated`` clipping runaway
+    fits) is widened to show it."""
+    if not ax.get_autoscaley_on():
+        lo, hi = ax.get_ylim()
+        if not lo <= y <= hi:
+            pad = 0.05 * (max(hi, y) - min(lo, y))
+            ax.set_ylim(min(lo, y - pad), max(hi, y + pad))
+    if x is None:
+        return ax.plot([0.0], [y], transform=ax.get_yaxis_transform(), clip_on=False,
+                       color=color, label=label, **STUDY_STYLE)[0]
+    return ax.plot([x], [y], color=color, label=label, **STUDY_STYLE)[0]
 
 
 def plot_spheres_reference(ax, data, name, phi_min):

@@ -1,8 +1,9 @@
 """Fig. 10: gRT against phi >= 0.50: spheres at one rate (big open circles,
 gammadot = 1e-5 or the nearest run) and alpha = 1.02 at several rates, dashed
-line at phi_J(1.02)."""
+line at phi_J(1.02); the study's gRT0(1.02) = -0.045 at gammadot -> 0 (S7) as
+a star at phi_J(1.02), where it was measured."""
 from .common import LABELS, legend, no_data, panels, phi_J_line, plot_against_phi, \
-    plot_spheres_reference
+    plot_spheres_reference, study_last, study_mark, study_value
 
 PHI_MIN = 0.50
 
@@ -16,7 +17,13 @@ def draw(data):
     ax.set_ylabel(LABELS["gRT"])
     if drawn:
         phi_J_line(ax, data, 1.02)
-        legend(ax, title=r"$\alpha=1.02$:", title_fontsize=6.5)
+        phi_J = data.phi_J_of(1.02)
+        if phi_J is not None:
+            study_mark(ax, study_value("S7", "gRT"), x=phi_J,
+                       label=r"study: $g_{RT}$ at $\phi_J$, $\dot\gamma\to0$")
+        handles, labels = study_last(*ax.get_legend_handles_labels())
+        legend(ax, handles=handles, labels=labels, title=r"$\alpha=1.02$:",
+               title_fontsize=6.5)
     else:
         no_data(ax, "gRT")
     return fig

@@ -1,10 +1,12 @@
 """Fig. 11: at phi_J(alpha), against gammadot, one curve per alpha with its
 fit Q0 + a gammadot^b (solid; dotted where the fit did not converge): W (a,
 alpha > 1), v/w (b), and -wz/gammadot from the large-N runs (c), with the
-spheres' value 1/2 as a dotted reference; one legend for the figure."""
+study's spheres' value 1/2 at gammadot -> 0 (S10) as a star on the left edge;
+one legend for the figure."""
 import numpy as np
 
-from .common import no_data, note, panels, rate_curves, reference_line, unconverged_handle
+from .common import (no_data, note, panels, rate_curves, study_mark, study_value,
+                     unconverged_handle)
 
 
 def _label(alpha):
@@ -29,7 +31,8 @@ def draw(data):
             no_data(ax, f"{name} at phi_J" + (f", N={N}" if large else ""))
             continue
         if large:
-            reference_line(ax, 0.5, "spheres: 1/2")
+            study_mark(ax, sign * study_value("S10", name),
+                       label=r"study: spheres 1/2 ($\dot\gamma\to0$)")
             note(ax, f"$N={N}$")
         unconverged |= any(fit is not None and not fit["converged"] for _, fit in drawn)
         for handle, label in zip(*ax.get_legend_handles_labels()):

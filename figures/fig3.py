@@ -1,9 +1,9 @@
 """Fig. 3: v/w against phi for spheres (a) and alpha = 1.02 (b), dashed lines
-at the respective phi_J; v/w at phi_J(1.02) against gammadot with its fit and
-[v/w]0 printed (c); W against phi at alpha = 1.02, with the legend of shear
-rates (d)."""
+at the respective phi_J; v/w at phi_J(1.02) against gammadot with its fit,
+[v/w]0 printed and the study's [v/w]0 (S5) as a star on the gammadot -> 0
+edge (c); W against phi at alpha = 1.02, with the legend of shear rates (d)."""
 from .common import (alpha_style, fit_curve, legend, no_data, panels, phi_J_line,
-                     plot_against_phi, plot_against_rate)
+                     plot_against_phi, plot_against_rate, study_mark, study_value)
 
 
 def draw(data):
@@ -19,6 +19,9 @@ def draw(data):
         no_data(c, "v/w at phi_J(1.02)")
     else:
         fit_curve(c, data, "v_over_w", 1.02, phi_J, print_value=True, color="C3")
+        value = study_value("S5", "v_over_w")
+        study_mark(c, value, label=rf"study: $[v/\omega]_0={value:g}$ ($\dot\gamma\to0$)")
+        legend(c)
     if plot_against_phi(d, data, "W", 1.02, rates, ls="-", lw=0.8):
         legend(d)
     else:

@@ -1,10 +1,12 @@
 """Fig. 4: fractions T, X, R of <vC^2> against phi >= 0.60: spheres at one
 rate (big open circles, gammadot = 1e-5 or the nearest run) and alpha = 1.02
-at every rate, dashed line at phi_J(1.02); one legend for the figure."""
+at every rate, dashed line at phi_J(1.02), the study's spheres at phi = 0.648
+(S3) as stars; one legend for the figure."""
 from .common import LABELS, no_data, panels, phi_J_line, plot_against_phi, \
-    plot_spheres_reference
+    plot_spheres_reference, study_last, study_mark, study_value
 
 PHI_MIN = 0.60
+SPHERES_PHI = 0.648  # where the study states the spheres' split (S3)
 
 
 def draw(data):
@@ -13,12 +15,14 @@ def draw(data):
         drawn = plot_against_phi(ax, data, name, 1.02, data.rates, phi_min=PHI_MIN, ls="-",
                                  lw=0.8)
         drawn |= plot_spheres_reference(ax, data, name, PHI_MIN)
+        study_mark(ax, study_value("S3", name), x=SPHERES_PHI,
+                   label=rf"study: spheres, $\phi={SPHERES_PHI:g}$")
         ax.set_ylabel(LABELS[name])
         if drawn:
             phi_J_line(ax, data, 1.02)
         else:
             no_data(ax, name)
-    handles, labels = axes[0].get_legend_handles_labels()
+    handles, labels = study_last(*axes[0].get_legend_handles_labels())
     if handles:
         fig.legend(handles, labels, loc="outside right upper", title=r"$\alpha=1.02$:",
                    title_fontsize=6.5)

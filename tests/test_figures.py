@@ -17,7 +17,10 @@ import xarray as xr
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from analysis.study import load as load_study  # noqa: E402
 from figures.common import NO_DATA, FigureData, load  # noqa: E402
+
+STUDY = load_study()
 
 ALPHAS = (1.0, 1.02, 1.5)
 PHI_J = {1.0: 0.648, 1.02: 0.652, 1.5: 0.70}
@@ -225,13 +228,66 @@ def _points(ax):
 def test_fig6_d_minus_wz_with_the_spheres_reference(data):
     fig = draw("fig6", data)
     d = visible_axes(fig)[3]
-    reference = [line for line in d.lines if line.get_linestyle() == "-."
-                 and np.allclose(line.get_ydata(), 0.5)]
+    reference = _study_marks(d)
     x, y = _points(d)
     plt.close(fig)
-    assert reference, "dash-dotted line at the spheres' value 1/2"
+    assert [(m.get_xdata()[0], m.get_ydata()[0]) for m in reference] == \
+        [(1.0, -STUDY.value("S10", "wz_over_gammadot"))], "the study's spheres' 1/2"
     for alpha in ALPHAS:  # plotted as -[wz/gammadot]0, positive
         assert np.isclose(y[np.isclose(x, alpha)], -q0("wz_over_gammadot", alpha, 0)).any()
+
+
+def _study_marks(ax):
+    """The study's published values drawn in a panel (figures.common.study_mark)."""
+    return [line for line in ax.lines if str(line.get_label()).startswith("study")]
+
+
+# figure, panel, study row, variable, plotted sign, x of the star (None: the
+# gammadot -> 0 edge of a rate axis; "phi_J": phi_J(1.02))
+STUDY_MARKS = [
+    ("fig3", 2, "S5", "v_over_w", 1, None),
+    ("fig4", 0, "S3", "frac_T", 1, 0.648), ("fig4", 1, "S3", "frac_X", 1, 0.648),
+    ("fig4", 2, "S3", "frac_R", 1, 0.648),
+    ("fig6", 0, "S6", "W", 1, 1.02), ("fig6", 1, "S5", "v_over_w", 1, 1.02),
+    ("fig6", 2, "S4", "frac_T", 1, 1.02), ("fig6", 2, "S4", "frac_X", 1, 1.02),
+    ("fig6", 2, "S4", "frac_R", 1, 1.02), ("fig6", 3, "S10", "wz_over_gammadot", -1, 1.0),
+    ("fig10", 0, "S7", "gRT", 1, "phi_J"),
+    ("fig11", 2, "S10", "wz_over_gammadot", -1, None),
+]
+
+
+@pytest.mark.parametrize("name, panel, row, variable, sign, x", STUDY_MARKS)
+def test_study_values_are_drawn_as_references(name, panel, row, variable, sign, x, data):
+    """Each published value of the study (analysis/study.yaml) is a star
+    labelled "study" at its place in the panel that plots that quantity."""
+    fig = draw(name, data)
+    ax = visible_axes(fig)[panel]
+    marks = _study_marks(ax)
+    labels = [t.get_text() for legend in [ax.get_legend(), *fig.legends] if legend
+              for t in legend.get_texts()]
+    plt.close(fig)
+    y = sign * STUDY.value(row, variable)
+    hits = [m for m in marks if np.isclose(m.get_ydata()[0], y)]
+    assert hits, (name, panel, row, [m.get_ydata() for m in marks])
+    mark = hits[0]
+    assert mark.get_marker() == "*" and str(mark.get_label()) in labels
+    if x is None:  # on the left edge, in axes coordinates
+        assert mark.get_transform() is not ax.transData and mark.get_xdata()[0] == 0
+    else:
+        assert np.isclose(mark.get_xdata()[0], PHI_J[1.02] if x == "phi_J" else x)
+
+
+def test_study_marks_follow_the_study_file(data, monkeypatch):
+    """The stars come from analysis/study.yaml, not from the figure code."""
+    import figures.common as common
+
+    monkeypatch.setattr(common, "study_value", lambda row, variable: 0.123)
+    monkeypatch.setattr(importlib.import_module("figures.fig6"), "study_value",
+                        lambda row, variable: 0.123)
+    fig = draw("fig6", data)
+    ys = [m.get_ydata()[0] for ax in visible_axes(fig) for m in _study_marks(ax)]
+    plt.close(fig)
+    assert np.allclose(np.abs(ys), 0.123) and len(ys) == 6
 
 
 def test_fig6_a_ellipsoids_only_and_known_values(data):
@@ -354,9 +410,11 @@ def test_fig2_b_line_at_phi_over_phi_J_one_and_a_key_of_rates_and_alphas(data):
 
 
 def _markers(ax):
-    """(marker, face colour) of every data line of a panel that has markers."""
+    """(marker, face colour) of every data line of a panel that has markers
+    (the study's reference stars are not data)."""
     return {(line.get_marker(), str(line.get_markerfacecolor())) for line in ax.lines
-            if line.get_marker() not in (None, "None", "none", "", "_")}
+            if line.get_marker() not in (None, "None", "none", "", "_")
+            and line not in _study_marks(ax)}
 
 
 @pytest.mark.parametrize("name, panel, expected", [
@@ -423,14 +481,15 @@ def test_fig11_one_legend_with_alphas_reference_and_unconverged():
     fig = draw("fig11", FigureData(*synthetic(unconverged=[("W", 1.5)])))
     axes = visible_axes(fig)
     labels = _legend_texts(fig.legends[0]) if fig.legends else []
-    reference = [line for line in axes[2].lines if line.get_linestyle() == "-."
-                 and np.allclose(line.get_ydata(), 0.5)]
+    reference = [line for line in _study_marks(axes[2])
+                 if np.isclose(line.get_ydata()[0], -STUDY.value("S10", "wz_over_gammadot"))]
     n_text = texts(axes[2])
     plt.close(fig)
     assert all(ax.get_legend() is None for ax in axes)
     assert [label for label in labels if r"\alpha" in label] == \
         [rf"$\alpha={a:g}$" for a in ALPHAS]
-    assert "fit not converged" in labels and "spheres: 1/2" in labels
+    assert "fit not converged" in labels
+    assert any(label.startswith("study: spheres 1/2") for label in labels)
     assert reference and f"N={N_LARGE}" in n_text
 
 
