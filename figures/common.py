@@ -227,14 +227,16 @@ def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
     """One curve of ``name`` against phi for each shear rate (coloured on the
     shared rate map, labelled by rate unless ``labelled`` is false, marked as
     ``alpha`` unless ``style`` says otherwise); returns whether anything was
-    drawn."""
+    drawn. A rate run at a single density only (a rate of the phi_J ladder
+    that the density sweep does not have) is no curve against phi and is
+    left out."""
     ax.set_xlabel(LABELS["phi"])
     ax.set_ylabel(LABELS.get(name, name))
     drawn = False
     for g in rates:
         sel = data.select(alpha=alpha, gammadot=g, mu=mu)
         sel = sel.isel(run=np.flatnonzero(sel["phi"].values >= phi_min - 1e-12))
-        if not has(sel, name):
+        if not has(sel, name) or len(set(np.round(sel["phi"].values, 6))) < 2:
             continue
         sel = sel.sortby("phi")
         errorbar(ax, sel["phi"].values, sel, name, scale=(1 / g if scale_by_rate else None),
