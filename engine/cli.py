@@ -7,6 +7,16 @@ SIGTERM and left a checkpoint (run the same command again to resume), 130
 after SIGINT (also with a checkpoint), 3 when the run stopped with a numerical
 instability (the time step is too large), and 1 on an unexpected internal error
 (one line; set ``SHEARJAM_TRACEBACK=1`` for the traceback).
+
+What ``run`` writes on stderr (``--progress``): on a terminal a progress bar
+redrawn in place; otherwise (a log file, a pipe) plain lines, each starting
+with the local time: one when the run starts (scene, run specification,
+steps planned, fresh start, resumed or started from another run), one every
+``--progress-every`` seconds of wall time and one at the end of each phase
+(phase, strain and steps done of the total, speed, elapsed and estimated
+time left), and one when it ends (status, wall time, output). ``--quiet``
+writes nothing but errors. ``--version`` prints the package and code
+versions.
 """
 import argparse
 import math
@@ -21,6 +31,28 @@ class _OneLineParser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
+def version_text():
+    """``shearjam <package version> (code <code version>)``; the code
+    version (``engine.checkpoint.code_version``) is the one every run file
+    and checkpoint records."""
+    from .checkpoint import code_version
+
+    code = code_version()
+    return f"shearjam {code.partition('+')[0]} (code {code})"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: computed only when asked (the code version runs git)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="print the package and code versions and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit(0)
 
 DEFAULTS = Scene.__dataclass_fields__
 
@@ -165,7 +197,16 @@ def _add_run(subparsers):
     run.add_argument("--threads", type=_positive_int, default=None,
                      help="numba threads (None: NUMBA_NUM_THREADS or all cores)")
     run.add_argument("--quiet", action="store_true",
-                     help="no progress bar or notes on stderr")
+                     help="nothing on stderr but errors (no progress, no notes)")
+    run.add_argument("--progress", choices=PROGRESS_MODES, default="auto",
+                     help="progress on stderr: a bar redrawn in place, plain lines "
+                          "(for log files), or auto (a bar on a terminal, else lines)")
+    run.add_argument("--progress-every", type=_non_negative,
+                     default=PROGRESS_EVERY_SECONDS, metavar="SECONDS",
+                     help="wall-clock seconds between progress lines (0: after every "
+                          "chunk of steps); the start, the end of each phase and the "
+                          "end always get a line")
+    run.add_argument("--version", action=_VersionAction)
     ck = p.add_argument_group("checkpoints")
     ck.add_argument("--checkpoint", default=None, metavar="FILE.npz",
                     help="checkpoint file (None: <out>.checkpoint.npz)")
@@ -183,45 +224,112 @@ def _add_run(subparsers):
     p.set_defaults(handler=_run_run)
 
 
-class _Progress:
-    """Progress bar on stderr: strain done, speed, time left. Redrawn in
-    place on a terminal (at most 5 times a second), a line every 30 s
-    otherwise."""
+#: ``--progress`` choices.
+PROGRESS_MODES = ("auto", "bar", "lines")
+#: Default wall-clock seconds between progress lines.
+PROGRESS_EVERY_SECONDS = 300.0
 
-    def __init__(self, stream):
+
+class _Progress:
+    """What a run reports on stderr (module docstring): ``execute``'s
+    ``progress`` callable and, through ``note``, its ``log``.
+
+    ``mode`` "bar": redrawn in place, at most 5 times a second; "lines": a
+    line at the start, every ``every`` seconds, at the end of each phase and
+    at the end, each stamped with the local time."""
+
+    def __init__(self, stream, mode, every, scene, spec, init_from):
+        import time
         self.stream = stream
-        self.tty = stream.isatty()
+        self.lines = mode == "lines" or (mode == "auto" and not stream.isatty())
+        self.every = every
+        self.scene = scene
+        self.spec = spec
+        self.init_from = init_from
+        self.schedule = None
+        self.began = time.monotonic()
         self.last = -math.inf
         self.open = False
 
+    def elapsed(self):
+        import time
+        return time.monotonic() - self.began
+
     def __call__(self, phase, step, total, strain, total_strain, speed, left):
+        if phase in ("start", "resume"):
+            self._start(phase, step, total)
+            return
         import time
         now = time.monotonic()
         done = step >= total
-        if not done and now - self.last < (0.2 if self.tty else 30.0):
+        if self.lines:
+            warmup_done = phase == "warm-up" and step == self.schedule.warmup_steps
+            if not (done or warmup_done or now - self.last >= self.every):
+                return
+            self.last = now
+            share = 100.0 * step / total if total else 100.0
+            self.write(f"{phase}{' done' if done or warmup_done else ''}: "
+                       f"strain {strain:.6g}/{total_strain:.6g} ({share:.1f} %), "
+                       f"step {step}/{total}, {speed:.3g} particle-steps/s, "
+                       f"elapsed {_duration(self.elapsed())}, {_duration(left)} left")
+            return
+        if not done and now - self.last < 0.2:
             return
         self.last = now
         width = 24
         filled = int(width * step / total) if total else width
         bar = "#" * filled + "." * (width - filled)
-        line = (f"{phase:10s} [{bar}] strain {strain:.4g}/{total_strain:.4g} "
-                f"{speed:.3g} particle-steps/s, {_duration(left)} left")
-        if self.tty:
-            self.stream.write("\r" + line + "\x1b[K")
-            self.open = True
-            if done:
-                self.stream.write("\n")
-                self.open = False
-        else:
-            self.stream.write(line + "\n")
+        self.stream.write(f"\r{phase:10s} [{bar}] strain {strain:.4g}/{total_strain:.4g} "
+                          f"{speed:.3g} particle-steps/s, {_duration(left)} left\x1b[K")
+        self.open = not done
+        if done:
+            self.stream.write("\n")
         self.stream.flush()
 
-    def note(self, message):
+    def _start(self, phase, step, total):
+        import time
+
+        import numba
+
+        from .run import Schedule
+        self.schedule = schedule = Schedule.of(self.scene, self.spec)
+        scene = ", ".join(f"{name} = {_value(value)}"
+                          for name, value in self.scene.as_dict().items())
+        spec = ", ".join(f"{name} = {_value(value)}"
+                         for name, value in self.spec.identity().items())
+        if phase == "resume":
+            origin = f"resumed from a checkpoint at step {step}"
+        elif self.init_from is not None:
+            origin = f"started from the final configuration of {self.init_from}"
+        else:
+            origin = "fresh start"
+        self.write(f"start: scene {scene}; run {spec}; {total} steps planned "
+                   f"({schedule.warmup_steps} warm-up, {schedule.production_steps} "
+                   f"production: {schedule.samples} samples every "
+                   f"{schedule.sample_steps} steps); {origin}; "
+                   f"{numba.get_num_threads()} thread(s)")
+        self.last = time.monotonic()  # the next timed line comes `every` from now
+
+    def write(self, message):
+        """One line; in line mode stamped with the local time."""
         if self.open:
             self.stream.write("\n")
             self.open = False
+        if self.lines:
+            import time
+            message = time.strftime("%Y-%m-%d %H:%M:%S ") + message
         self.stream.write(message + "\n")
         self.stream.flush()
+
+    note = write
+
+
+def _value(value):
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, (list, tuple)):
+        return ",".join(str(item) for item in value)
+    return str(value)
 
 
 def _duration(seconds):
@@ -244,7 +352,8 @@ def _run_run(args):
                        checkpoint_every_strain=args.checkpoint_every_strain)
     if args.init_from is not None and not os.path.isfile(args.init_from):
         raise run.RunError(f"--init-from {args.init_from}: no such file")
-    progress = None if args.quiet else _Progress(sys.stderr)
+    progress = None if args.quiet else _Progress(
+        sys.stderr, args.progress, args.progress_every, scene, spec, args.init_from)
     log = (lambda message: None) if args.quiet else progress.note
     outcome = run.execute(scene, spec, args.out, checkpoint=args.checkpoint,
                           restart=args.restart, init_from=args.init_from,
@@ -252,14 +361,22 @@ def _run_run(args):
                           handle_signals=True, threads=args.threads)
     if outcome.status == "stopped":
         import signal
-        if outcome.reason == f"signal {signal.SIGINT.name}":
-            return run.EXIT_INTERRUPTED
-        return run.EXIT_RESUME
+        status = run.EXIT_INTERRUPTED \
+            if outcome.reason == f"signal {signal.SIGINT.name}" else run.EXIT_RESUME
+        if not args.quiet:
+            log(f"end: stopped ({outcome.reason}), wall time "
+                f"{_duration(progress.elapsed())}, checkpoint {outcome.checkpoint}, "
+                f"exit {status}: run the same command to resume")
+        return status
     if not args.quiet:
         s = outcome.summary
         parts = [f"{name} = {s[name][0]:.4g} +- {s[name][1]:.2g}"
                  for name in ("p", "sigma", "z", "power_balance") if name in s]
-        log(f"wrote {outcome.out}" + (": " + ", ".join(parts) if parts else ""))
+        total = outcome.attrs["wall_time"]
+        sessions = f" ({_duration(total)} in all {outcome.attrs['resumes'] + 1} " \
+                   f"sessions)" if outcome.attrs["resumes"] else ""
+        log(f"end: complete, wall time {_duration(progress.elapsed())}{sessions}, "
+            f"wrote {outcome.out}" + (": " + ", ".join(parts) if parts else ""))
     return 0
 
 
@@ -267,6 +384,7 @@ def build_parser():
     parser = _OneLineParser(
         prog="python -m engine",
         description="Sheared bidisperse spheroids near jamming (units: d_s, k_e, m_s).")
+    parser.add_argument("--version", action=_VersionAction)
     subparsers = parser.add_subparsers(dest="command", required=True,
                                        parser_class=_OneLineParser)
     _add_bench(subparsers)

@@ -303,7 +303,10 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
     ``init_from``: run file whose final configuration starts this run;
     ``max_wall_time``: seconds after which to stop with a checkpoint;
     ``progress``: callable ``(phase, step, total_steps, strain_done,
-    strain_total, particle_steps_per_second, seconds_left)``;
+    strain_total, particle_steps_per_second, seconds_left)``, called once
+    before the first step with phase ``"start"`` (``"resume"`` when going on
+    from a checkpoint; speed and time left NaN), then after every chunk of
+    steps with ``"warm-up"`` or ``"production"``;
     ``log``: callable for one-line notes (resume, checkpoint, stop);
     ``stop_after_steps``: stop (with a checkpoint) once this many steps of the
     run are done (for tests of the resume); ``initial_state``: a state dict
@@ -473,6 +476,10 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         last_checkpoint = time.perf_counter()
         longest_checkpoint = max(longest_checkpoint, last_checkpoint - begin)
 
+    if progress is not None:
+        progress("resume" if previous["resumes"] else "start", step,
+                 schedule.total_steps, step * scene.gammadot * scene.dt,
+                 schedule.total_steps * scene.gammadot * scene.dt, math.nan, math.nan)
     while step < schedule.total_steps:
         if stop.signal is not None:
             status = "stopped"

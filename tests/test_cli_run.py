@@ -1,6 +1,7 @@
 """Tests of ``python -m engine run``: help, one-line errors for bad input,
 progress, --max-wall-time and resume, SIGKILL and resume (subprocess)."""
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -180,3 +181,73 @@ def test_sigterm_stops_cleanly_with_the_resume_code(tmp_path):
     assert "stopped (signal SIGTERM)" in err and "Traceback" not in err
     assert not out.exists()
     assert ckpt.load(checkpoint)[2]["run_step"] >= 50
+
+
+#: A progress line of a log (stderr not a terminal): local time, phase, strain,
+#: steps, speed, elapsed and time left.
+PROGRESS_LINE = re.compile(
+    r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d (?P<phase>warm-up|production)(?P<done> done)?: "
+    r"strain (?P<strain>[0-9.e+-]+)/0\.3 \([0-9.]+ %\), step (?P<step>\d+)/300, "
+    r"[0-9.e+]+ particle-steps/s, elapsed \d+:\d\d:\d\d, (\d+:\d\d:\d\d|\?) left")
+STAMP = r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d "
+
+
+def test_progress_lines_in_a_log(capsys, tmp_path):
+    """stderr not a terminal: a start line, a line per --progress-every
+    (0: every chunk), one at the end of each phase, an end line."""
+    out = tmp_path / "run.nc"
+    status, _, err = run_main(SCENE_ARGS + SHORT_ARGS + [
+        "--threads", "1", "--progress-every", "0", "--out", str(out)], capsys)
+    assert status == 0, err
+    lines = err.splitlines()
+    assert re.fullmatch(
+        STAMP + r"start: scene N = 64, alpha = 1, phi = 0\.62, gammadot = 0\.01, "
+        r"mu = inf, .*, seed = 4; run warmup_strain = 0\.1, strain = 0\.2, "
+        r"sample_interval = 0\.02, measure = stress,velocity,contacts,energy; "
+        r"300 steps planned \(100 warm-up, 200 production: 10 samples every 20 "
+        r"steps\); fresh start; 1 thread\(s\)", lines[0]), lines[0]
+    assert re.fullmatch(STAMP + rf"end: complete, wall time \d+:\d\d:\d\d, wrote "
+                        rf"{re.escape(str(out))}: p = .*", lines[-1]), lines[-1]
+    matches = [PROGRESS_LINE.fullmatch(line) for line in lines[1:-1]]
+    assert all(matches), lines
+    steps = [int(m["step"]) for m in matches]
+    assert steps == sorted(steps) and len(steps) >= 10  # a line per chunk (>= 10 samples)
+    done = [(m["phase"], int(m["step"])) for m in matches if m["done"]]
+    assert done == [("warm-up", 100), ("production", 300)]
+    assert all(m["phase"] == ("warm-up" if int(m["step"]) <= 100 else "production")
+               for m in matches)
+
+    # the default interval (minutes): only the start, the phase ends and the end
+    status, _, err = run_main(SCENE_ARGS + SHORT_ARGS + [
+        "--threads", "1", "--restart", "--out", str(out)], capsys)
+    assert status == 0, err
+    kinds = [line.split(" ", 2)[2].split(":")[0] for line in err.splitlines()]
+    assert kinds == ["start", "warm-up done", "production done", "end"], err
+
+
+def test_quiet_silences_even_explicit_progress_lines(capsys, tmp_path):
+    status, out, err = run_main(SCENE_ARGS + SHORT_ARGS + [
+        "--quiet", "--progress", "lines", "--progress-every", "0",
+        "--out", str(tmp_path / "run.nc")], capsys)
+    assert status == 0 and err == "" and out == ""
+
+
+def test_progress_bar_is_redrawn_in_place(capsys, tmp_path):
+    status, _, err = run_main(SCENE_ARGS + SHORT_ARGS + [
+        "--progress", "bar", "--out", str(tmp_path / "run.nc")], capsys)
+    assert status == 0, err
+    assert err.startswith("start: scene N = 64")  # no time stamps on a terminal
+    assert "\r" in err and "[" + "#" * 24 + "]" in err and "particle-steps/s" in err
+    assert err.splitlines()[-1].startswith("end: complete")
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["run", "--version"]])
+def test_version_prints_package_and_code_version(argv, capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 0
+    printed = capsys.readouterr().out
+    assert printed == f"shearjam {version('shearjam')} (code {ckpt.code_version()})\n"
+    assert ckpt.source_hash()[:12] in printed
