@@ -265,7 +265,7 @@ def wall_option(wildcards, resources):
 #: python, dt, integrator, tolerance, seed, warmup, strain, interval, wall
 #: (wall_option) and init (an --init-from option or "").
 ENGINE_RUN = (
-    "NUMBA_NUM_THREADS={threads} {params.python} -m engine run --quiet"
+    "NUMBA_NUM_THREADS={threads} {params.python} -m engine run"
     " --alpha {wildcards.alpha} --phi {wildcards.phi} --gammadot {wildcards.gammadot}"
     " --mu {wildcards.mu} --N {wildcards.N} --dt {params.dt}"
     " --integrator {params.integrator} --contact-tolerance {params.tolerance}"
