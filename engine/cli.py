@@ -22,6 +22,7 @@ import argparse
 import math
 import os
 import sys
+import time
 
 from .scene import INTEGRATORS, Scene, SceneError
 
@@ -53,6 +54,7 @@ class _VersionAction(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         print(version_text())
         parser.exit(0)
+
 
 DEFAULTS = Scene.__dataclass_fields__
 
@@ -239,7 +241,6 @@ class _Progress:
     at the end, each stamped with the local time."""
 
     def __init__(self, stream, mode, every, scene, spec, init_from):
-        import time
         self.stream = stream
         self.lines = mode == "lines" or (mode == "auto" and not stream.isatty())
         self.every = every
@@ -252,14 +253,12 @@ class _Progress:
         self.open = False
 
     def elapsed(self):
-        import time
         return time.monotonic() - self.began
 
     def __call__(self, phase, step, total, strain, total_strain, speed, left):
         if phase in ("start", "resume"):
             self._start(phase, step, total)
             return
-        import time
         now = time.monotonic()
         done = step >= total
         if self.lines:
@@ -287,8 +286,6 @@ class _Progress:
         self.stream.flush()
 
     def _start(self, phase, step, total):
-        import time
-
         import numba
 
         from .run import Schedule
@@ -305,8 +302,8 @@ class _Progress:
             origin = "fresh start"
         self.write(f"start: scene {scene}; run {spec}; {total} steps planned "
                    f"({schedule.warmup_steps} warm-up, {schedule.production_steps} "
-                   f"production: {schedule.samples} samples every "
-                   f"{schedule.sample_steps} steps); {origin}; "
+                   f"production: {schedule.samples} samples, one every "
+                   f"{_steps(schedule.sample_steps)}); {origin}; "
                    f"{numba.get_num_threads()} thread(s)")
         self.last = time.monotonic()  # the next timed line comes `every` from now
 
@@ -316,12 +313,15 @@ class _Progress:
             self.stream.write("\n")
             self.open = False
         if self.lines:
-            import time
             message = time.strftime("%Y-%m-%d %H:%M:%S ") + message
         self.stream.write(message + "\n")
         self.stream.flush()
 
     note = write
+
+
+def _steps(count):
+    return f"{count} step" + ("" if count == 1 else "s")
 
 
 def _value(value):

@@ -204,8 +204,8 @@ def test_progress_lines_in_a_log(capsys, tmp_path):
         STAMP + r"start: scene N = 64, alpha = 1, phi = 0\.62, gammadot = 0\.01, "
         r"mu = inf, .*, seed = 4; run warmup_strain = 0\.1, strain = 0\.2, "
         r"sample_interval = 0\.02, measure = stress,velocity,contacts,energy; "
-        r"300 steps planned \(100 warm-up, 200 production: 10 samples every 20 "
-        r"steps\); fresh start; 1 thread\(s\)", lines[0]), lines[0]
+        r"300 steps planned \(100 warm-up, 200 production: 10 samples, one every "
+        r"20 steps\); fresh start; 1 thread\(s\)", lines[0]), lines[0]
     assert re.fullmatch(STAMP + rf"end: complete, wall time \d+:\d\d:\d\d, wrote "
                         rf"{re.escape(str(out))}: p = .*", lines[-1]), lines[-1]
     matches = [PROGRESS_LINE.fullmatch(line) for line in lines[1:-1]]
