@@ -5,14 +5,23 @@
 #   snakemake --cores 2 --config scale=smoke     # tiny runs, whole DAG
 #   snakemake --cores 2 cost                     # the cost-accuracy study
 #   snakemake --cores 1 estimate --config scale=paper   # CPU hours, nothing run
+#   snakemake --report report.html --config scale=smoke  # after a build: figures,
+#                                                # captions, cost study in one HTML
 #
 # Rules live in workflow/rules/; the code they call is the installed package
 # (engine/, analysis/, figures/).
 
 import os
 
+from snakemake.utils import min_version
+
+min_version("8.0")  # the lower bound of snakemake in pyproject.toml
+
 
 configfile: os.path.join(workflow.basedir, "config.yaml")
+
+
+report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"

@@ -113,6 +113,35 @@ def test_smoke_datasets_have_the_expected_variables(smoke):
         assert 1.0 in phi_J["alpha"].values and 1.02 in phi_J["alpha"].values
 
 
+def test_smoke_report_holds_every_figure_with_its_caption(smoke):
+    """`snakemake --report` after the smoke build: one HTML file with the
+    workflow description, every figure's PNG under its own caption, and the
+    cost study (figure, summary, table)."""
+    import json
+    import re
+
+    work = smoke.parent.parent
+    report = work / "report.html"
+    out = snakemake("--report", str(report), "--config", "scale=smoke", cwd=work,
+                    timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    html = report.read_text()
+    assert "Shear-driven jamming of bidisperse frictionless prolate spheroids" in html
+    results = json.loads(re.search(r"var results = (\{.*?\});?\n", html).group(1))
+    for figure in FIGURES:
+        entry = results[f"results/smoke/figures/{figure}.png"]
+        assert entry["mime_type"] == "image/png" and entry["labels"] == {"figure": figure}
+        # the caption chosen for this figure, its template fully rendered
+        assert entry["caption"].startswith(f"<p><strong>Fig. {figure[3:]}:"), figure
+        assert "{" not in entry["caption"] and "smoke" in entry["caption"]
+    for path, start in (("figures/cost.png", "What accuracy costs"),
+                        ("cost-summary.md", "Cost study: summary"),
+                        ("cost.csv", "Cost study: the full table")):
+        assert start in results[f"results/smoke/{path}"]["caption"], path
+    categories = json.loads(re.search(r"var categories = (\{.*?\});?\n", html).group(1))
+    assert set(categories) == {"Figures", "Cost study"}
+
+
 def test_smoke_figure_through_generic_cluster_executor(tmp_path):
     """The cluster path without a cluster: Snakemake's generic cluster
     executor with a fake submit command that runs each job script at once

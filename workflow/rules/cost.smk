@@ -50,8 +50,11 @@ rule cost_table:
         runs=lambda wc: cost_runs(),
         reference=lambda wc: cost_path(cost_settings()),
     output:
-        csv="results/{scale}/cost.csv",
-        summary="results/{scale}/cost-summary.md",
+        csv=report("results/{scale}/cost.csv", caption="../report/cost-table.rst",
+                   category="Cost study", labels={"result": "table"}),
+        summary=report("results/{scale}/cost-summary.md",
+                       caption="../report/cost-summary.rst", category="Cost study",
+                       labels={"result": "summary"}),
     log:
         "results/{scale}/logs/cost-table.log",
     params:
@@ -76,7 +79,9 @@ rule cost_figure:
         style=os.path.join(workflow.basedir, "figures", "common.py"),
     output:
         pdf="results/{scale}/figures/cost.pdf",
-        png="results/{scale}/figures/cost.png",
+        png=report("results/{scale}/figures/cost.png",
+                   caption="../report/cost-figure.rst", category="Cost study",
+                   labels={"result": "figure"}),
     log:
         "results/{scale}/logs/cost-figure.log",
     params:

@@ -1,6 +1,8 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
 # targets. The figure's module is an input, so editing it redraws that figure
 # and nothing else; editing the shared style (figures/common.py) redraws all.
+# The PNG goes into `snakemake --report`, captioned per figure by
+# workflow/report/figure.rst.
 
 
 rule figure:
@@ -14,7 +16,9 @@ rule figure:
         style=os.path.join(workflow.basedir, "figures", "common.py"),
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
-        png="results/{scale}/figures/{figure}.png",
+        png=report("results/{scale}/figures/{figure}.png",
+                   caption="../report/figure.rst", category="Figures",
+                   labels={"figure": "{figure}"}),
     log:
         "results/{scale}/logs/{figure}.log",
     params:
