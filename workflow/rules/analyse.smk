@@ -110,7 +110,8 @@ rule compare:
         study=os.path.join(workflow.basedir, "analysis", "study.yaml"),
     output:
         csv=f"results/{SCALE}/comparison.csv",
-        md=f"results/{SCALE}/comparison.md",
+        md=report(f"results/{SCALE}/comparison.md", caption="../report/comparison.rst",
+                  category="Comparison with the study"),
     log:
         f"results/{SCALE}/logs/compare.log",
     params:

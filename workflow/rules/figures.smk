@@ -2,6 +2,8 @@
 # targets. The figure's module is an input, so editing it redraws that figure
 # and nothing else; editing the shared style (figures/common.py) or the study's
 # published values (analysis/study.yaml, drawn as references) redraws all.
+# The PNG goes into `snakemake --report`, captioned per figure by
+# workflow/report/figure.rst.
 
 
 rule figure:
@@ -16,7 +18,9 @@ rule figure:
         study=os.path.join(workflow.basedir, "analysis", "study.yaml"),
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
-        png="results/{scale}/figures/{figure}.png",
+        png=report("results/{scale}/figures/{figure}.png",
+                   caption="../report/figure.rst", category="Figures",
+                   labels={"figure": "{figure}"}),
     log:
         "results/{scale}/logs/{figure}.log",
     params:
