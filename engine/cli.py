@@ -7,6 +7,7 @@ SIGTERM and left a checkpoint (run the same command again to resume), 130
 after SIGINT (also with a checkpoint), 3 when the run stopped with a numerical
 instability (the time step is too large), and 1 on an unexpected internal error
 (one line; set ``SHEARJAM_TRACEBACK=1`` for the traceback).
+With ``--stop-at-fraction``, 0 means that the run's segment is complete.
 """
 import argparse
 import math
@@ -92,6 +93,18 @@ def _number(text):
     return value
 
 
+def _fraction(text):
+    """``k/K`` with whole numbers 0 < k < K (a segment's end)."""
+    try:
+        k, K = (int(part) for part in text.split("/"))
+    except ValueError:
+        k = K = 0
+    if not 0 < k < K:
+        raise argparse.ArgumentTypeError(f"must be k/K with whole numbers 0 < k < K, "
+                                         f"got {text!r}")
+    return k, K
+
+
 def _integer(text):
     try:
         return int(text)
@@ -115,8 +128,8 @@ def _add_run(subparsers):
                     "A checkpoint (<out>.checkpoint.npz unless --checkpoint) is written "
                     "every --checkpoint-every seconds; running the same command again "
                     "resumes from it.",
-        epilog=f"exit status: 0 complete; 2 bad input, unreadable file or refused "
-               f"checkpoint; {EXIT_UNSTABLE} numerical instability (dt too large); "
+        epilog=f"exit status: 0 complete (the run, or its segment); 2 bad input, "
+               f"unreadable file or refused checkpoint; {EXIT_UNSTABLE} numerical instability (dt too large); "
                f"{EXIT_RESUME} stopped early by --max-wall-time or SIGTERM "
                f"with a checkpoint (run the same command again to resume); 130 "
                f"interrupted (SIGINT, checkpoint written); 1 internal error.")
@@ -180,6 +193,13 @@ def _add_run(subparsers):
                          f"exit {EXIT_RESUME}")
     ck.add_argument("--restart", action="store_true",
                     help="ignore an existing checkpoint (and output) and start over")
+    ck.add_argument("--stop-at-fraction", type=_fraction, default=None, metavar="k/K",
+                    help="run one segment of a run split over several jobs: stop at "
+                         "whole step floor(k S / K) of the run's S steps and write the "
+                         "state there, as a checkpoint, to --out (exit 0)")
+    ck.add_argument("--resume-from", default=None, metavar="FILE.npz",
+                    help="start from this checkpoint of the same run (e.g. the previous "
+                         "segment's --out) unless --checkpoint already exists")
     p.set_defaults(handler=_run_run)
 
 
@@ -244,12 +264,21 @@ def _run_run(args):
                        checkpoint_every_strain=args.checkpoint_every_strain)
     if args.init_from is not None and not os.path.isfile(args.init_from):
         raise run.RunError(f"--init-from {args.init_from}: no such file")
+    if args.resume_from is not None and not os.path.isfile(args.resume_from):
+        raise run.RunError(f"--resume-from {args.resume_from}: no such file")
+    segment_end = None
+    if args.stop_at_fraction is not None:
+        k, K = args.stop_at_fraction
+        segment_end = run.Schedule.of(scene, spec).total_steps * k // K
     progress = None if args.quiet else _Progress(sys.stderr)
     log = (lambda message: None) if args.quiet else progress.note
     outcome = run.execute(scene, spec, args.out, checkpoint=args.checkpoint,
                           restart=args.restart, init_from=args.init_from,
                           max_wall_time=args.max_wall_time, progress=progress, log=log,
-                          handle_signals=True, threads=args.threads)
+                          handle_signals=True, threads=args.threads,
+                          resume_from=args.resume_from, segment_end=segment_end)
+    if outcome.status == "segment":
+        return 0
     if outcome.status == "stopped":
         import signal
         if outcome.reason == f"signal {signal.SIGINT.name}":

@@ -31,6 +31,13 @@ interval of work. After the output file is written the checkpoint is
 deleted. An exclusive ``flock`` on ``.<out>.lock`` (released by the kernel
 even after SIGKILL) keeps two processes from running the same output.
 
+Segments: a run too long for one cluster job is split into segments run one
+after another. A segment (``segment_end``) stops at a fixed step of the
+schedule and writes its state there, as a checkpoint, to its output file
+instead of the run file; the next segment starts from that file
+(``resume_from``), and the last one writes the run file. Where the run is cut
+changes nothing in the result (same as any resume).
+
 Early stop: with ``max_wall_time`` the run stops before a chunk that could
 carry it past the limit (using the longest chunk and checkpoint seen so far,
 with a safety factor), or on SIGTERM/SIGINT when called from the command line,
@@ -187,8 +194,9 @@ class Schedule:
 
 @dataclasses.dataclass
 class Outcome:
-    """What ``execute`` returns: ``status`` is ``"complete"`` or
-    ``"stopped"`` (a checkpoint was left; run again to resume)."""
+    """What ``execute`` returns: ``status`` is ``"complete"``,
+    ``"stopped"`` (a checkpoint was left; run again to resume) or
+    ``"segment"`` (the state at ``segment_end`` was written to ``out``)."""
 
     status: str
     out: Path
@@ -295,7 +303,8 @@ class _StopFlag:
 
 def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
             max_wall_time=None, progress=None, log=None, handle_signals=False,
-            stop_after_steps=None, threads=None, initial_state=None):
+            stop_after_steps=None, threads=None, initial_state=None,
+            resume_from=None, segment_end=None):
     """Run ``scene`` as ``spec`` says, writing the run file ``out``.
 
     ``checkpoint``: checkpoint path (default ``<out>.checkpoint.npz``);
@@ -308,8 +317,12 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
     ``stop_after_steps``: stop (with a checkpoint) once this many steps of the
     run are done (for tests of the resume); ``initial_state``: a state dict
     for ``System(scene, state)`` to start from instead of
-    ``System.create(scene)`` (recorded by its SHA-256). Returns an
-    ``Outcome``.
+    ``System.create(scene)`` (recorded by its SHA-256); ``resume_from``: a
+    checkpoint of this same run (e.g. the previous segment's output) to start
+    from when ``checkpoint`` does not exist yet; ``segment_end``: end at this
+    step of the schedule (``0 <= segment_end < total steps``) and write the
+    state there, as a checkpoint, to ``out`` (status ``"segment"``; module
+    docstring). Returns an ``Outcome``.
 
     Raises ``RunError``, ``checkpoint.CheckpointError``,
     ``output.OutputError`` or ``SceneError`` with one-line messages.
@@ -320,7 +333,8 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
     lock = _lock(Path(out))
     try:
         return _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time,
-                        progress, log, stop, stop_after_steps, threads, initial_state)
+                        progress, log, stop, stop_after_steps, threads, initial_state,
+                        resume_from, segment_end)
     finally:
         if lock is not None:
             lock.close()
@@ -350,7 +364,8 @@ def _lock(out):
 
 
 def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, progress,
-             log, stop, stop_after_steps, threads, initial_state):
+             log, stop, stop_after_steps, threads, initial_state, resume_from,
+             segment_end):
     session_start = time.perf_counter()
     session_cpu_start = time.process_time()
     if not isinstance(scene, Scene):
@@ -368,6 +383,9 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     schedule = Schedule.of(scene, spec)
     if max_wall_time is not None and not (max_wall_time > 0):
         raise RunError(f"run: max_wall_time = {max_wall_time} must be > 0")
+    if segment_end is not None and not 0 <= segment_end < schedule.total_steps:
+        raise RunError(f"run: segment_end = {segment_end} must lie in [0, "
+                       f"{schedule.total_steps}) (the run's steps)")
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise RunError(f"cannot write {out}: folder {folder} does not exist")
@@ -403,9 +421,15 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
                 "preparation_time": 0.0, "resumes": 0, "cpu_time": 0.0,
                 "stepping_cpu_time": 0.0}
     system = None
-    if checkpoint.exists() and not restart:
-        state, saved, meta = ckpt.load(checkpoint)
-        ckpt.check(checkpoint, meta, scene_dict, spec_dict, init_dict)
+    source = None  # what to resume from: an earlier try's checkpoint, else resume_from
+    if not restart:
+        if checkpoint.exists():
+            source = checkpoint
+        elif resume_from is not None:
+            source = Path(resume_from)
+    if source is not None:
+        state, saved, meta = ckpt.load(source)
+        ckpt.check(source, meta, scene_dict, spec_dict, init_dict)
         try:
             system = System(scene, state)
             step = int(meta["run_step"])
@@ -417,14 +441,14 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
                     else meta["counters"].get(key, math.nan)
         except (KeyError, ValueError, TypeError) as error:
             raise ckpt.CheckpointError(
-                f"checkpoint {checkpoint} is corrupt (content: "
+                f"checkpoint {source} is corrupt (content: "
                 f"{' '.join(str(error).split())}); {ckpt.RESTART_HINT}") from None
         if len(strains) != _samples_done(schedule, step) \
                 or any(len(series[n]) != len(strains) for n in names):
-            raise ckpt.CheckpointError(f"checkpoint {checkpoint} is corrupt (series and "
+            raise ckpt.CheckpointError(f"checkpoint {source} is corrupt (series and "
                                        f"step disagree); {ckpt.RESTART_HINT}")
         previous["resumes"] += 1
-        log(f"resuming from {checkpoint} at strain {system.strain:.6g} "
+        log(f"resuming from {source} at strain {system.strain:.6g} "
             f"(step {step} of {schedule.total_steps})")
     else:
         if restart and checkpoint.exists():
@@ -454,7 +478,7 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     session_steps = 0
     status, reason = "complete", ""
 
-    def save_checkpoint():
+    def save_checkpoint(path=checkpoint):
         nonlocal last_checkpoint, longest_checkpoint
         begin = time.perf_counter()
         now_counters = dict(counters)
@@ -469,11 +493,16 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
                 "numba_version": numba.__version__, "run_step": step,
                 "counters": now_counters,
                 "written": datetime.datetime.now(datetime.timezone.utc).isoformat()}
-        ckpt.save(checkpoint, system.state(), _stack(series, strains, names), meta)
+        ckpt.save(path, system.state(), _stack(series, strains, names), meta)
         last_checkpoint = time.perf_counter()
         longest_checkpoint = max(longest_checkpoint, last_checkpoint - begin)
 
+    stops = [s for s in (stop_after_steps, segment_end) if s is not None]
+    first_stop = min(stops) if stops else None
     while step < schedule.total_steps:
+        if segment_end is not None and step >= segment_end:
+            status, reason = "segment", f"segment end at step {segment_end}"
+            break
         if stop.signal is not None:
             status = "stopped"
             reason = f"signal {signal.Signals(stop.signal).name}"
@@ -481,7 +510,7 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         if stop_after_steps is not None and step >= stop_after_steps:
             status, reason = "stopped", f"stop_after_steps = {stop_after_steps}"
             break
-        target = _next_event(schedule, step, stop_after_steps)
+        target = _next_event(schedule, step, first_stop)
         if speed is not None:
             target = min(target, step + max(1, int(CHUNK_SECONDS * speed)))
         else:
@@ -528,11 +557,21 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
 
     if status == "stopped":
         save_checkpoint()
+    if status == "segment":
+        save_checkpoint(out)
+        if checkpoint.exists():
+            checkpoint.unlink()
     counters["stepping_time"] += stepping_time
     counters["stepping_cpu_time"] += stepping_cpu_time
     counters["sampling_time"] += sampling_time
     stacked = _stack(series, strains, names)
     strain_array = stacked.pop("strain")
+    if status == "segment":
+        log(f"segment done at strain {system.strain:.6g}, step {step} of "
+            f"{schedule.total_steps}: state written to {out} (continue with "
+            f"--resume-from {out})")
+        return Outcome("segment", out, checkpoint, system, stacked, strain_array, {}, {},
+                       reason)
     if status == "stopped":
         log(f"stopped ({reason}) at strain {system.strain:.6g}, step {step} of "
             f"{schedule.total_steps}; checkpoint {checkpoint}: run again to resume")
