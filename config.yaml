@@ -12,6 +12,11 @@ scale: quick
 # before running", says how to re-measure it.
 engine_speed: workflow/engine_speed.yaml
 
+# The longest runtime (minutes) a cluster job may ask for: set it to your
+# partition's time limit. A run expected to take longer is split into segments,
+# one job each, that continue from one another (docs/cluster.md).
+slurm_max_runtime: 2880
+
 scales:
   # The whole DAG with tiny runs, for the test suite (a few minutes on 2 cores).
   smoke:

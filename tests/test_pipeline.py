@@ -1,6 +1,7 @@
 """The Snakemake pipeline: lint, dry runs of every scale, config validation,
 and the smoke scale end to end (every dataset and every figure file)."""
 import os
+import re
 import subprocess
 import sys
 import time
@@ -37,11 +38,32 @@ def test_dry_run_builds_the_dag(tmp_path, scale):
     assert elapsed < 60, f"{scale} DAG took {elapsed:.0f} s"
 
 
-def test_paper_dry_run_with_slurm_profile(tmp_path):
-    out = snakemake("-n", "--profile", str(REPO / "workflow" / "profiles" / "slurm"),
-                    "--config", "scale=paper", cwd=tmp_path)
+@pytest.mark.parametrize("config", [[], ["--config", "scale=paper"]],
+                         ids=["profile alone", "profile and --config"])
+def test_dry_run_with_slurm_profile(tmp_path, config):
+    """The README's command, alone and with --config (which replaces a
+    profile's `config:`): every run stops before its time limit
+    (--max-wall-time), no job asks for more than slurm_max_runtime, and at the
+    paper scale the long runs are split into segments that continue from one
+    another."""
+    out = snakemake("-n", "-p", "--profile", str(REPO / "workflow" / "profiles" / "slurm"),
+                    *config, cwd=tmp_path)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert "Job stats" in out.stdout
+    commands = [line for line in out.stdout.splitlines() if "-m engine run" in line]
+    assert commands and all("--max-wall-time" in line for line in commands)
+    runtimes = [int(r) for r in re.findall(r"\bruntime=(\d+)", out.stdout)]
+    assert runtimes and max(runtimes) <= 2880  # config.yaml's slurm_max_runtime
+    segments = [line for line in commands if "--stop-at-fraction" in line]
+    resumed = [line for line in commands if "--resume-from" in line]
+    if config:
+        assert max(runtimes) > 2000 and segments  # long runs fill their jobs
+        assert any("--stop-at-fraction 1/" in line for line in segments)
+        for line in resumed:
+            assert re.search(r"--resume-from \S+\.segment~\d+-of-\d+\.npz", line), line
+        assert len(resumed) == len(segments)  # every segment but the first, and the end
+    else:
+        assert not segments and not resumed  # the quick scale fits in single jobs
 
 
 def test_one_figure_needs_only_its_runs(tmp_path):

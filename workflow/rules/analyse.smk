@@ -2,14 +2,17 @@
 #
 # Each figure gets its own aggregate of exactly the runs it needs, so a figure
 # target runs only its own simulations; runs.nc, extrapolations.nc and
-# phi_J.nc hold everything of the scale.
+# phi_J.nc hold everything of the scale. Every rule has the analysis package's
+# sources as inputs (ANALYSIS_SOURCES, common.smk): editing analysis/ reruns the
+# datasets and what is drawn from them.
 
 
 rule aggregate_figure:
     conda:
         "../envs/shearjam.yaml"
     input:
-        lambda wc: unique(runs_for(wc.figure)),
+        runs=lambda wc: unique(runs_for(wc.figure)),
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/datasets/{figure}-runs.nc",
     log:
@@ -17,14 +20,15 @@ rule aggregate_figure:
     params:
         python=PYTHON,
     shell:
-        "{params.python} -m analysis aggregate {output} {input} > {log} 2>&1"
+        "{params.python} -m analysis aggregate {output} {input.runs} > {log} 2>&1"
 
 
 rule aggregate_all:
     conda:
         "../envs/shearjam.yaml"
     input:
-        lambda wc: all_runs(),
+        runs=lambda wc: all_runs(),
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/runs.nc",
     log:
@@ -32,14 +36,15 @@ rule aggregate_all:
     params:
         python=PYTHON,
     shell:
-        "{params.python} -m analysis aggregate {output} {input} > {log} 2>&1"
+        "{params.python} -m analysis aggregate {output} {input.runs} > {log} 2>&1"
 
 
 rule extrapolate_figure:
     conda:
         "../envs/shearjam.yaml"
     input:
-        "results/{scale}/datasets/{figure}-runs.nc",
+        runs="results/{scale}/datasets/{figure}-runs.nc",
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/datasets/{figure}-extrapolations.nc",
     log:
@@ -47,14 +52,15 @@ rule extrapolate_figure:
     params:
         python=PYTHON,
     shell:
-        "{params.python} -m analysis extrapolate {input} {output} > {log} 2>&1"
+        "{params.python} -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
 
 
 rule extrapolate_all:
     conda:
         "../envs/shearjam.yaml"
     input:
-        "results/{scale}/runs.nc",
+        runs="results/{scale}/runs.nc",
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/extrapolations.nc",
     log:
@@ -62,14 +68,15 @@ rule extrapolate_all:
     params:
         python=PYTHON,
     shell:
-        "{params.python} -m analysis extrapolate {input} {output} > {log} 2>&1"
+        "{params.python} -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
 
 
 checkpoint phi_J:
     conda:
         "../envs/shearjam.yaml"
     input:
-        lambda wc: phi_J_runs(float(wc.alpha)),
+        runs=lambda wc: phi_J_runs(float(wc.alpha)),
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/phi_J/alpha~{alpha}.nc",
     log:
@@ -79,14 +86,17 @@ checkpoint phi_J:
         configured=json.dumps({str(k): v for k, v in S["phi_J"].items()}),
     shell:
         "{params.python} -m analysis phi-j --alpha {wildcards.alpha}"
-        " --configured-json '{params.configured}' --out {output} {input} > {log} 2>&1"
+        " --configured-json '{params.configured}' --out {output} {input.runs}"
+        " > {log} 2>&1"
 
 
 rule phi_J_all:
     conda:
         "../envs/shearjam.yaml"
     input:
-        lambda wc: [phi_J_path(a) for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))],
+        phi_J=lambda wc: [phi_J_path(a)
+                          for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))],
+        code=ANALYSIS_SOURCES,
     output:
         "results/{scale}/phi_J.nc",
     log:
@@ -94,4 +104,4 @@ rule phi_J_all:
     params:
         python=PYTHON,
     shell:
-        "{params.python} -m analysis merge-phi-j {output} {input} > {log} 2>&1"
+        "{params.python} -m analysis merge-phi-j {output} {input.phi_J} > {log} 2>&1"

@@ -4,6 +4,7 @@
 # settings. Its path is canonical and stable: numbers are always formatted the
 # same way (alpha "1.02", phi "0.652", gammadot "1e-04", mu "inf" or "0.1").
 
+import glob
 import json
 import math
 import os
@@ -234,12 +235,85 @@ SPEED = cost_model.load_speed(ENGINE_SPEED_FILE if os.path.isabs(ENGINE_SPEED_FI
                               else os.path.join(workflow.basedir, ENGINE_SPEED_FILE))
 
 
-def expected_minutes(wildcards):
-    """Runtime to ask for one run of the grid (analysis.cost: steps times N
-    over the measured speed, with a safety factor)."""
-    return cost_model.expected_minutes(SPEED.run_seconds(
+#: The longest runtime (minutes) any job asks for: the cluster partition's
+#: time limit. A run expected to take longer is split into segments.
+SLURM_MAX_RUNTIME = config["slurm_max_runtime"]
+
+
+def run_seconds(wildcards):
+    """Expected CPU seconds of one run of the grid (analysis.cost: steps times
+    N over the measured speed)."""
+    return SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
-        S["integrator"], S["warmup_strain"], S["production_strain"]))
+        S["integrator"], S["warmup_strain"], S["production_strain"])
+
+
+def segments_for(seconds):
+    """The fewest segments (jobs run one after another) of a run of
+    ``seconds`` such that each asks for at most SLURM_MAX_RUNTIME minutes."""
+    usable = SLURM_MAX_RUNTIME - cost_model.RUNTIME_OVERHEAD_MINUTES
+    count = max(1, math.ceil(cost_model.RUNTIME_SAFETY * seconds / 60 / usable))
+    while cost_model.expected_minutes(seconds / count) > SLURM_MAX_RUNTIME:
+        count += 1
+    return count
+
+
+def segment_count(wildcards):
+    return segments_for(run_seconds(wildcards))
+
+
+def expected_minutes(wildcards):
+    """Runtime to ask for one job of a run (the run, or one of its segments),
+    with analysis.cost's safety factor; at most SLURM_MAX_RUNTIME."""
+    return cost_model.expected_minutes(run_seconds(wildcards) / segment_count(wildcards))
+
+
+#: Where segment k of the K jobs of a run leaves its state (temporary: deleted
+#: once the next job has used it).
+SEGMENT_PATH = RUN_PATH[:-len(".nc")] + ".segment~{segment}-of-{segments}.npz"
+
+
+wildcard_constraints:
+    segment=r"[0-9]+",
+    segments=r"[0-9]+",
+
+
+def segment_path(wildcards, segment, segments):
+    return SEGMENT_PATH.format(
+        scale=wildcards.scale, alpha=wildcards.alpha, phi=wildcards.phi,
+        gammadot=wildcards.gammadot, mu=wildcards.mu, N=wildcards.N, segment=segment,
+        segments=segments)
+
+
+def last_segment(wildcards):
+    """The segment the run file's job continues from (none for a run that
+    fits in one job)."""
+    count = segment_count(wildcards)
+    return [segment_path(wildcards, count - 1, count)] if count > 1 else []
+
+
+def previous_segment(wildcards):
+    """The segment a segment continues from (none for the first)."""
+    segment = int(wildcards.segment)
+    return ([segment_path(wildcards, segment - 1, wildcards.segments)] if segment > 1
+            else [])
+
+
+def start_options(wildcards, input):
+    """Where a run's job starts: --init-from (the next higher rate's steady
+    state) and --resume-from (the previous segment)."""
+    options = [f"--init-from {input.init}"] if input.init else []
+    if input.previous:
+        options.append(f"--resume-from {input.previous}")
+    return " ".join(options)
+
+
+def segment_stop_options(wildcards, resources):
+    """Where a segment's job stops: at step k/K of the run, or earlier at its
+    time limit (wall_option)."""
+    return " ".join(filter(None, (
+        wall_option(wildcards, resources),
+        f"--stop-at-fraction {wildcards.segment}/{wildcards.segments}")))
 
 
 #: Runs expected to take at most this many minutes share one cluster
@@ -253,17 +327,42 @@ def short_run_group(wildcards, minutes=expected_minutes):
     return "short_runs" if minutes(wildcards) <= SHORT_RUN_MINUTES else None
 
 
+#: A run stops this long before its job's time limit (a quarter of the limit
+#: for jobs under 20 minutes), to write its checkpoint and leave in time.
+WALL_MARGIN_SECONDS = 300
+
+
+def has_time_limit(resources):
+    """Whether a job's runtime is a time limit: config wall_limit true or
+    false, or `auto`: whenever a cluster executor runs the jobs. The
+    submitting process sees a non-local executor and the job inside the
+    allocation runs in remote mode, whatever the command line's --config. A
+    dry run cannot see the executor: there a job whose resources name a Slurm
+    account or partition (the Slurm profile's default resources do) is taken
+    to be bound for Slurm, so that the dry run shows the commands it will run."""
+    setting = config["wall_limit"]
+    if setting in (True, False, "true", "false"):
+        return setting in (True, "true")
+    if workflow.non_local_exec or workflow.remote_exec:
+        return True
+    return bool(workflow.dryrun
+                and {"slurm_account", "slurm_partition"} & set(resources.keys()))
+
+
 def wall_option(wildcards, resources):
-    """--max-wall-time: the run's time limit minus 5 minutes, on clusters."""
-    if not config.get("wall_limit", False):
+    """--max-wall-time: the job's time limit less WALL_MARGIN_SECONDS, where
+    it has one (has_time_limit)."""
+    if not has_time_limit(resources):
         return ""
-    return f"--max-wall-time {max(60, 60 * resources.runtime - 300)}"
+    limit = 60 * int(resources.runtime)
+    return f"--max-wall-time {limit - min(WALL_MARGIN_SECONDS, limit // 4)}"
 
 
 #: The engine's command line for one run, shared by every simulation rule.
 #: A rule using it has the wildcards alpha, phi, gammadot, mu, N and the params
 #: python, dt, integrator, tolerance, seed, warmup, strain, interval, wall
-#: (wall_option) and init (an --init-from option or "").
+#: (where the job stops: wall_option, and a segment's --stop-at-fraction) and
+#: init (where it starts: --init-from, --resume-from, or "").
 ENGINE_RUN = (
     "NUMBA_NUM_THREADS={threads} {params.python} -m engine run --quiet"
     " --alpha {wildcards.alpha} --phi {wildcards.phi} --gammadot {wildcards.gammadot}"
@@ -272,6 +371,44 @@ ENGINE_RUN = (
     " --seed {params.seed} --warmup-strain {params.warmup} --strain {params.strain}"
     " --sample-interval {params.interval} {params.wall}"
     " {params.init} --out {output} > {log} 2>&1")
+# ---- results follow code: what the package code behind each output is
+
+def package_sources(package):
+    """The Python files of one of the project's packages (engine, analysis,
+    figures)."""
+    return sorted(glob.glob(os.path.join(workflow.basedir, package, "*.py")))
+
+
+def _engine_source_hash():
+    """engine.checkpoint.source_hash(): the SHA-256 of the engine's sources
+    (and analysis/statistics.py, which a run's summary uses), the code
+    version a run file and a checkpoint record. The module is loaded from its
+    file alone: importing the engine package would import numba here."""
+    import importlib.util
+
+    path = os.path.join(workflow.basedir, "engine", "checkpoint.py")
+    spec = importlib.util.spec_from_file_location("_shearjam_engine_checkpoint", path)
+    loaded = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(loaded)
+    return loaded.source_hash()
+
+
+#: A param of every simulation job: a change of the engine's source (its
+#: content, not its mtime) reruns the runs (Snakemake's params trigger).
+ENGINE_SOURCE = _engine_source_hash()
+#: An input of every analysis job: editing analysis/ reruns the datasets.
+ANALYSIS_SOURCES = package_sources("analysis")
+
+
+def figure_sources(wildcards):
+    """The code that draws a figure: its module, the figures' shared modules,
+    and analysis/ (figures/common.py uses analysis.aggregate)."""
+    shared = [path for path in package_sources("figures")
+              if os.path.basename(path) in ("__init__.py", "__main__.py", "common.py")]
+    own = os.path.join(workflow.basedir, "figures", f"{wildcards.figure}.py")
+    return [own] + shared + ANALYSIS_SOURCES
+
+
 #: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
 #: the engine's message is recorded in a marker file in place of the output.
 RECORD_UNSTABLE = (
@@ -426,10 +563,13 @@ def cost_run_settings(entry):
 
 
 def cost_expected_minutes(wildcards):
-    return cost_model.expected_minutes(SPEED.run_seconds(
+    """A study run is one job (not split into segments): its runtime is capped
+    at SLURM_MAX_RUNTIME, and one that takes longer goes on through the
+    retries (--max-wall-time, exit 75, resume)."""
+    return min(SLURM_MAX_RUNTIME, cost_model.expected_minutes(SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot),
         float(wildcards.dt), wildcards.integrator, C["warmup_strain"],
-        float(wildcards.strain)))
+        float(wildcards.strain))))
 
 
 def estimate_text():

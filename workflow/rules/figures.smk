@@ -1,6 +1,7 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
-# targets. The figure's module is an input, so editing it redraws that figure
-# and nothing else; editing the shared style (figures/common.py) redraws all.
+# targets. The code that draws a figure is an input (figure_sources,
+# common.smk): editing its module redraws that figure and nothing else; editing
+# the shared modules (figures/common.py ...) or analysis/ redraws all.
 
 
 rule figure:
@@ -10,8 +11,7 @@ rule figure:
         runs="results/{scale}/datasets/{figure}-runs.nc",
         extrapolations="results/{scale}/datasets/{figure}-extrapolations.nc",
         phi_J=lambda wc: phi_J_inputs(wc.figure),
-        code=os.path.join(workflow.basedir, "figures", "{figure}.py"),
-        style=os.path.join(workflow.basedir, "figures", "common.py"),
+        code=figure_sources,
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
         png="results/{scale}/figures/{figure}.png",

@@ -13,9 +13,17 @@ properties:
     description: measured engine speeds (python -m analysis engine-speed), relative to
       the Snakefile's folder unless absolute
   wall_limit:
-    type: boolean
-    default: false
-    description: pass each run's time limit minus 5 minutes as --max-wall-time (clusters)
+    enum: [auto, true, false, "true", "false"]
+    default: auto
+    description: pass each run's time limit less 5 minutes as --max-wall-time, so that
+      it stops cleanly with a checkpoint (exit 75) for the retry; auto = when a cluster
+      executor runs the jobs (docs/cluster.md)
+  slurm_max_runtime:
+    type: integer
+    minimum: 30
+    default: 2880
+    description: the longest runtime in minutes a job may ask for (the partition's time
+      limit); a run expected to take longer is split into segments, one job each
   scales:
     type: object
     minProperties: 1
