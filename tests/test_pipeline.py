@@ -143,10 +143,12 @@ def test_smoke_figure_through_generic_cluster_executor(tmp_path):
     submit.write_text("#!/usr/bin/env bash\nbash \"$1\" >/dev/null 2>&1\n"
                       "echo fake-$RANDOM\n")
     submit.chmod(0o755)
+    # the runs get --max-wall-time, as on a cluster: a first job that compiles
+    # the engine on a loaded machine may stop at it, and its retry resumes
     out = snakemake("fig8", "--executor", "cluster-generic",
                     "--cluster-generic-submit-cmd", str(submit), "--jobs", "2",
-                    "--latency-wait", "5", "--config", "scale=smoke", cwd=tmp_path,
-                    timeout=900)
+                    "--latency-wait", "5", "--retries", "2", "--config", "scale=smoke",
+                    cwd=tmp_path, timeout=900)
     assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-4000:]
     for ext in ("pdf", "png"):
         assert (tmp_path / "results" / "smoke" / "figures" / f"fig8.{ext}").is_file()

@@ -262,10 +262,22 @@ def segment_count(wildcards):
     return segments_for(run_seconds(wildcards))
 
 
+#: The shortest runtime (minutes) a job asks for: the first job of a kind of
+#: scene compiles the engine's kernels (about 40 s a variant on a cold cache).
+MIN_JOB_MINUTES = 5
+
+
+def job_minutes(seconds):
+    """Runtime to ask for a job expected to take ``seconds``: analysis.cost's
+    safety factor and start-up, at least MIN_JOB_MINUTES, at most
+    SLURM_MAX_RUNTIME."""
+    return min(SLURM_MAX_RUNTIME,
+               max(MIN_JOB_MINUTES, cost_model.expected_minutes(seconds)))
+
+
 def expected_minutes(wildcards):
-    """Runtime to ask for one job of a run (the run, or one of its segments),
-    with analysis.cost's safety factor; at most SLURM_MAX_RUNTIME."""
-    return cost_model.expected_minutes(run_seconds(wildcards) / segment_count(wildcards))
+    """Runtime to ask for one job of a run (the run, or one of its segments)."""
+    return job_minutes(run_seconds(wildcards) / segment_count(wildcards))
 
 
 #: Where segment k of the K jobs of a run leaves its state (temporary: deleted
@@ -317,8 +329,11 @@ def segment_stop_options(wildcards, resources):
 
 
 #: Runs expected to take at most this many minutes share one cluster
-#: submission (the Slurm profile bundles them with --group-components).
-SHORT_RUN_MINUTES = 10
+#: submission (the Slurm profile bundles SHORT_RUNS_PER_JOB of them with
+#: --group-components), which then asks for no more than SLURM_MAX_RUNTIME
+#: even if they ran one after another (none is short below 150 minutes).
+SHORT_RUNS_PER_JOB = 30
+SHORT_RUN_MINUTES = min(10, SLURM_MAX_RUNTIME // SHORT_RUNS_PER_JOB)
 
 
 def short_run_group(wildcards, minutes=expected_minutes):
@@ -371,7 +386,14 @@ ENGINE_RUN = (
     " --seed {params.seed} --warmup-strain {params.warmup} --strain {params.strain}"
     " --sample-interval {params.interval} {params.wall}"
     " {params.init} --out {output} > {log} 2>&1")
-# ---- results follow code: what the package code behind each output is
+#: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
+#: the engine's message is recorded in a marker file in place of the output.
+RECORD_UNSTABLE = (
+    " || {{ status=$?; [ $status -eq 3 ] && {params.python} -m analysis"
+    " record-unstable --log {log} --out {output} >> {log} 2>&1; }}")
+
+
+# ---- results follow code: the package code behind each output
 
 def package_sources(package):
     """The Python files of one of the project's packages (engine, analysis,
@@ -407,13 +429,6 @@ def figure_sources(wildcards):
               if os.path.basename(path) in ("__init__.py", "__main__.py", "common.py")]
     own = os.path.join(workflow.basedir, "figures", f"{wildcards.figure}.py")
     return [own] + shared + ANALYSIS_SOURCES
-
-
-#: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
-#: the engine's message is recorded in a marker file in place of the output.
-RECORD_UNSTABLE = (
-    " || {{ status=$?; [ $status -eq 3 ] && {params.python} -m analysis"
-    " record-unstable --log {log} --out {output} >> {log} 2>&1; }}")
 
 
 # ---- plans: what a target runs, without running anything (the estimate)
@@ -563,13 +578,13 @@ def cost_run_settings(entry):
 
 
 def cost_expected_minutes(wildcards):
-    """A study run is one job (not split into segments): its runtime is capped
-    at SLURM_MAX_RUNTIME, and one that takes longer goes on through the
-    retries (--max-wall-time, exit 75, resume)."""
-    return min(SLURM_MAX_RUNTIME, cost_model.expected_minutes(SPEED.run_seconds(
+    """A study run is one job (not split into segments): one that needs more
+    than SLURM_MAX_RUNTIME goes on through the retries (--max-wall-time, exit
+    75, resume)."""
+    return job_minutes(SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot),
         float(wildcards.dt), wildcards.integrator, C["warmup_strain"],
-        float(wildcards.strain))))
+        float(wildcards.strain)))
 
 
 def estimate_text():
