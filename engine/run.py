@@ -36,7 +36,7 @@ after another. A segment (``segment_end``) stops at a fixed step of the
 schedule and writes its state there, as a checkpoint, to its output file
 instead of the run file; the next segment starts from that file
 (``resume_from``), and the last one writes the run file. Where the run is cut
-changes nothing in the result (same as any resume).
+changes nothing in the result (same as any resume; tests/test_segments.py).
 
 Early stop: with ``max_wall_time`` the run stops before a chunk that could
 carry it past the limit (using the longest chunk and checkpoint seen so far,
