@@ -1,9 +1,9 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
-# targets. The figure's module is an input, so editing it redraws that figure
-# and nothing else; editing the shared style (figures/common.py) or the study's
-# published values (analysis/study.yaml, drawn as references) redraws all.
-# The PNG goes into `snakemake --report`, captioned per figure by
-# workflow/report/figure.rst.
+# targets. The code that draws a figure is an input (figure_sources,
+# common.smk): editing its module redraws that figure and nothing else; editing
+# the shared modules (figures/common.py ...), analysis/ or the study's published
+# values (analysis/study.yaml, drawn as references) redraws all. The PNG goes
+# into `snakemake --report`, captioned per figure by workflow/report/figure.rst.
 
 
 rule figure:
@@ -13,8 +13,7 @@ rule figure:
         runs="results/{scale}/datasets/{figure}-runs.nc",
         extrapolations="results/{scale}/datasets/{figure}-extrapolations.nc",
         phi_J=lambda wc: phi_J_inputs(wc.figure),
-        code=os.path.join(workflow.basedir, "figures", "{figure}.py"),
-        style=os.path.join(workflow.basedir, "figures", "common.py"),
+        code=figure_sources,
         study=os.path.join(workflow.basedir, "analysis", "study.yaml"),
     output:
         pdf="results/{scale}/figures/{figure}.pdf",
