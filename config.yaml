@@ -2,14 +2,14 @@
 # Validated against workflow/schemas/config.schema.yaml at start.
 #
 # Every run is one scene (alpha, phi, gammadot, mu, N) with the scale's
-# integrator settings; FIGURES.md says which runs each figure needs, and
+# integrator settings; docs/figures.md says which runs each figure needs, and
 # workflow/rules/common.smk turns that into paths.
 
 scale: quick
 
 # Measured engine speed (particle-steps per CPU second) behind every run-time
-# estimate: `snakemake estimate` and the cluster runtimes. README, "Cost
-# before running", says how to re-measure it.
+# estimate: `snakemake estimate` and the cluster runtimes. docs/performance.md, "Re-measuring
+# the speed file", says how to re-measure it.
 engine_speed: workflow/engine_speed.yaml
 
 # The longest runtime (minutes) a cluster job may ask for: set it to your
@@ -25,7 +25,7 @@ scales:
     dt: 0.1
     integrator: heun
     # 1e-8: within the statistical error in both cost studies, 15 % cheaper
-    # than 1e-10 (README, the cost study).
+    # than 1e-10 (docs/cost-study.md).
     contact_tolerance: 1.0e-8
     seed: 1
     warmup_strain: 0.02
@@ -140,7 +140,7 @@ scales:
         strain: [0.25, 0.5, 1.0, 2.0]
         N: [256, 1024, 4096]
 
-  # The full study of FIGURES.md, for a cluster.
+  # The full study (docs/figures.md), for a cluster.
   paper:
     N: 1024
     N_large: 65536

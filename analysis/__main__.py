@@ -18,7 +18,7 @@ import sys
 
 from . import aggregate as aggregation
 
-#: Quantities the figures extrapolate to gammadot -> 0 (FIGURES.md 3c, 6, 11).
+#: Quantities the figures extrapolate to gammadot -> 0 (docs/figures.md, figs 3c, 6, 11).
 #: gRT for the study's -gRT0 (analysis/study.yaml, S7).
 EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
                 "gRT")
@@ -140,7 +140,7 @@ def _engine_speed(args):
         document = cost.speed_document(handle, args.command, args.machine)
     header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
               "# Used by the run-time estimates (workflow/rules/common.smk) and by\n"
-              "# `snakemake estimate`. Regenerate (README, 'Cost before running'):\n"
+              "# `snakemake estimate`. Regenerate (docs/performance.md):\n"
               "#   python -m analysis engine-speed BENCH.jsonl --command ... "
               "--machine ... --out THIS\n")
     text = header + yaml.safe_dump(document, sort_keys=False, width=100)

@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: Observables whose accuracy the study measures (MODEL.md Section 5).
+#: Observables whose accuracy the study measures (docs/model.md, section 5).
 OBSERVABLES = ("p", "v_over_w", "W", "frac_T", "frac_X", "frac_R")
 #: Series of the study: what each varies, and the kind of error it shows.
 SYSTEMATIC = ("dt-heun", "dt-verlet", "tolerance", "N")

@@ -1,4 +1,4 @@
-"""Extrapolation to vanishing shear rate (MODEL.md Section 6; pure numpy/scipy).
+"""Extrapolation to vanishing shear rate (docs/model.md, section 6.1; pure numpy/scipy).
 
 At fixed ``(alpha, phi)`` a measured quantity ``Q(gammadot)`` with statistical
 errors ``s_k`` is fitted to

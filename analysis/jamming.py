@@ -1,4 +1,4 @@
-"""Jamming density phi_J(alpha) from the pressure p(phi, gammadot) (MODEL.md Section 6).
+"""Jamming density phi_J(alpha) from the pressure p(phi, gammadot) (docs/model.md, section 6.2).
 
 At ``phi_J`` the pressure is a pure power law at small shear rates,
 ``p ~ gammadot**q``. Below ``phi_J`` it bends down towards ``gammadot**2``,

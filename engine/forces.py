@@ -1,4 +1,4 @@
-"""Contact forces and torques (MODEL.md Sections 3 and 4).
+"""Contact forces and torques (docs/model.md, sections 3 and 4).
 
 For a pair in contact (``delta < 1``), the force on ``i`` is
 
@@ -122,7 +122,7 @@ def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
 @kernel(inline="always")
 def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
                      shear_velocity):
-    """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (MODEL.md 5):
+    """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (docs/model.md eq. (5.10)):
     ``v_ij = v_i - v_j`` with the image shift and
     ``vR_ij = w_i x (r_C - r_i) - w_j x (r_C - r_j)``."""
     # arm of j: r_C - r_j = (r_C - r_i) - r

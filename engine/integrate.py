@@ -1,4 +1,4 @@
-"""Time integration of the equations of motion (MODEL.md Section 4).
+"""Time integration of the equations of motion (docs/model.md, section 4).
 
 Translation: ``m dv/dt = F``. Rotation is integrated in the body frame with
 Euler's equations for a symmetric top (axis 1 = symmetry axis,

@@ -1,4 +1,4 @@
-"""Instantaneous measurements of a state (MODEL.md Section 5).
+"""Instantaneous measurements of a state (docs/model.md, section 5).
 
 A sample is a handful of sums over particles and over contacts of one state;
 ``engine.run`` takes a sample at fixed intervals of strain, keeps the time
@@ -37,7 +37,7 @@ called):
     Elastic energy ``sum k_e (1 - delta)^2 / 2`` and kinetic energy
     (non-affine translational plus rotational), both per particle.
 
-Why these sums: every summary value of Section 5 is a smooth function of the
+Why these sums: every summary value of docs/model.md, section 5 is a smooth function of the
 time averages of them (ratios of averaged rms values, fractions of averaged
 contact sums), which ``analysis.statistics`` turns into a value and an error.
 

@@ -1,4 +1,4 @@
-"""Per-particle constants of a scene (MODEL.md Section 1)."""
+"""Per-particle constants of a scene (docs/model.md, section 1)."""
 import dataclasses
 
 import numpy as np

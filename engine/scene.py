@@ -1,6 +1,6 @@
 """The scene: a frozen, validated description of one simulation.
 
-Units (MODEL.md Section 4): length ``d_s`` (small diameter), energy ``k_e``,
+Units (docs/model.md, section 4.4): length ``d_s`` (small diameter), energy ``k_e``,
 mass ``m_s``, time ``t0 = d_s sqrt(m_s / k_e)``.
 """
 import dataclasses

@@ -37,7 +37,7 @@ PAGE_WIDTH = 7.0
 RATE_CMAP = "viridis"
 MARKERS = ["o", "s", "^", "v", "D", "<", ">", "p", "h", "*", "X", "P"]
 SPHERE_MARKERSIZE = 7  # "big open circles" where spheres are the reference
-SPHERES_RATE = 1e-5  # the spheres' reference rate of FIGURES.md 4 and 10
+SPHERES_RATE = 1e-5  # the spheres' reference rate of docs/figures.md, figs 4 and 10
 
 LABELS = {
     "gammadot": r"$\dot\gamma$",
@@ -58,7 +58,7 @@ LABELS = {
     "phi_J": r"$\phi_J$",
 }
 
-#: Labels of the values extrapolated to gammadot -> 0 (FIGURES.md 3c, 6).
+#: Labels of the values extrapolated to gammadot -> 0 (docs/figures.md, figs 3c, 6).
 LABELS_0 = {
     "W": r"$W_0$",
     "v_over_w": r"$[v/\omega]_0$",

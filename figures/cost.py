@@ -1,4 +1,4 @@
-"""The cost figure: what accuracy costs in time (FIGURES.md, last row).
+"""The cost figure: what accuracy costs in time (docs/figures.md, "The cost figure").
 
 One panel per observable (``p``, ``v/w``, ``W``, ``T``, ``X``, ``R``): the
 error against the CPU time of the run's production strain, log-log, one

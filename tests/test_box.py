@@ -1,4 +1,4 @@
-"""Lees–Edwards box: minimum image, wrapping and the offset (MODEL.md Section 2).
+"""Lees–Edwards box: minimum image, wrapping and the offset (docs/model.md, section 2).
 
 Convention (engine/box.py): the image of a particle one box up in ``y`` sits
 at ``x + offset`` and moves faster by ``gammadot L`` along ``x``.

@@ -1,4 +1,4 @@
-"""Tests of the Perram–Wertheim contact geometry (engine/contact.py, MODEL.md Section 3).
+"""Tests of the Perram–Wertheim contact geometry (engine/contact.py, docs/model.md, section 3).
 
 The engine solves ``max_lam F(lam)`` by safeguarded Newton with a Woodbury
 solve of ``G(lam) y = r``. The tests compare it with an independent reference
@@ -48,7 +48,7 @@ DELTA_RANGE = (0.3, 1.5)
 
 def spheroid_shape(alpha, d):
     """Semi-axes ``(a, b)`` of a prolate spheroid of aspect ratio ``alpha`` and
-    nominal diameter ``d`` (volume ``pi d^3 / 6``, MODEL.md Section 1)."""
+    nominal diameter ``d`` (volume ``pi d^3 / 6``, docs/model.md eq. (1.2))."""
     return alpha ** (2.0 / 3.0) * d / 2.0, alpha ** (-1.0 / 3.0) * d / 2.0
 
 
@@ -280,7 +280,7 @@ def check_envelope_and_contact_point(pair):
     size = pair["ai"] + pair["aj"]
     assert np.allclose(arm, (1.0 - lam) * pair["inv_i"] @ x, rtol=0, atol=1e-13 * size)
     assert np.allclose(arm, r - lam * pair["inv_j"] @ x, rtol=0, atol=1e-13 * size)
-    # grad delta = lam (1 - lam) x / delta (MODEL.md Section 3)
+    # grad delta = lam (1 - lam) x / delta (docs/model.md eq. (3.6))
     assert np.allclose(grad, lam * (1.0 - lam) * x / delta, rtol=0,
                        atol=1e-12 * np.linalg.norm(grad))
 
@@ -335,7 +335,7 @@ def test_homogeneity_and_rotation_invariance(pairs):
 
 
 def test_envelope_identity_and_contact_point(pairs):
-    """r . grad delta = delta, and the contact point identities of MODEL.md 3."""
+    """r . grad delta = delta, and the contact point identities of docs/model.md (3.5), (3.6)."""
     for pair in pairs:
         check_envelope_and_contact_point(pair)
 

@@ -1,4 +1,4 @@
-"""Time integration (engine/integrate.py; MODEL.md Sections 1, 2 and 4).
+"""Time integration (engine/integrate.py; docs/model.md, sections 1, 2 and 4).
 
 Conservation laws and convergence orders of the two integrators:
 

@@ -1,4 +1,4 @@
-"""The figure modules (FIGURES.md) drawn from synthetic datasets with the layout of
+"""The figure modules (docs/figures.md) drawn from synthetic datasets with the layout of
 the pipeline's: runs along ``run`` (analysis/aggregate.py), extrapolations over
 ``alpha, phi, mu, N`` (analysis/fits.py) and phi_J along ``alpha``
 (analysis/__main__.py). Checks panels, axis labels and scales, that missing data

@@ -1,4 +1,4 @@
-"""Tests of the contact forces and torques (engine/forces.py, MODEL.md Sections 3-4).
+"""Tests of the contact forces and torques (engine/forces.py, docs/model.md, sections 3-4).
 
 ``pair_forces`` is called on small hand-built systems (two particles, or a
 small cluster) in a large box, so that the Lees–Edwards images only matter
@@ -12,7 +12,7 @@ values are computed independently in the tests:
 * the dissipative force is ``-k_d vC`` with the contact velocity assembled in
   the test from the velocities, the angular velocities and the contact point;
 * the cap, the pair balance and the edge of contact follow from the
-  definitions of MODEL.md Section 3.
+  definitions of docs/model.md, section 3.
 """
 import math
 
@@ -45,7 +45,7 @@ FD_RTOL = 1e-8
 # ----------------------------------------------------------------------------
 
 def spheroid_shape(alpha, d):
-    """Semi-axes ``(a, b)``, MODEL.md Section 1."""
+    """Semi-axes ``(a, b)``, docs/model.md eq. (1.1)."""
     return alpha ** (2.0 / 3.0) * d / 2.0, alpha ** (-1.0 / 3.0) * d / 2.0
 
 

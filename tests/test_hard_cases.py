@@ -18,7 +18,7 @@ Organised by the case list of the issue; bad input is in tests/test_bad_input.py
    default dt = 0.1 on the same scenes is not.
 
 Long cases are scaled down by default; ``SHEARJAM_FULL=1`` runs them at full
-length (README, "Hard cases"). Worst values go to the table printed at the end
+length (docs/hard-cases.md). Worst values go to the table printed at the end
 of the session (tests/hard_report.py).
 """
 import math

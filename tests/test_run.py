@@ -1,6 +1,6 @@
 """Tests of engine/run.py, engine/output.py and engine/checkpoint.py: the run
 file, split runs, refused checkpoints, starting from another run, and the
-power balance of steady shear (MODEL.md Section 5)."""
+power balance of steady shear (docs/model.md eq. (5.19))."""
 import shutil
 import zipfile
 

@@ -1,4 +1,4 @@
-"""Scene validation and derived quantities (MODEL.md Sections 1 and 2)."""
+"""Scene validation and derived quantities (docs/model.md, sections 1 and 2)."""
 import dataclasses
 import math
 import re
@@ -124,14 +124,14 @@ def test_scene_is_frozen_and_replace_validates():
 @pytest.mark.parametrize("N, phi", [(8, 0.01), (64, 0.3), (128, 0.6), (1024, 0.65),
                                     (65536, 0.648)])
 def test_box_length_formula(N, phi):
-    """``phi = N pi (1 + 1.4^3) / (12 L^3)`` (MODEL.md Section 2)."""
+    """``phi = N pi (1 + 1.4^3) / (12 L^3)`` (docs/model.md eq. (2.1))."""
     box = Scene(N=N, phi=phi).box_length
     assert N * math.pi * (1.0 + 1.4 ** 3) / (12.0 * box ** 3) == pytest.approx(
         phi, rel=1e-13)
 
 
 def test_semi_axes_keep_the_volume():
-    """``a b^2 = (d/2)^3`` and ``a/b = alpha`` (MODEL.md Section 1)."""
+    """``a b^2 = (d/2)^3`` and ``a/b = alpha`` (docs/model.md eqs. (1.1), (1.2))."""
     scene = Scene(N=64, alpha=2.3, phi=0.2)
     for d in (1.0, 1.4):
         a, b = scene.semi_axes(d)

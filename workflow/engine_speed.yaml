@@ -1,6 +1,6 @@
 # Measured engine speed: particle-steps per CPU second, one thread.
 # Used by the run-time estimates (workflow/rules/common.smk) and by
-# `snakemake estimate`. Regenerate (README, 'Cost before running'):
+# `snakemake estimate`. Regenerate (docs/performance.md):
 #   python -m analysis engine-speed BENCH.jsonl --command ... --machine ... --out THIS
 command: 'for i in heun verlet; do NUMBA_NUM_THREADS=1 python -m engine bench --alpha 1.0 --alpha 1.02
   --alpha 2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --integrator $i --threads 1 --seconds 3; done > BENCH.jsonl

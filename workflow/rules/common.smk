@@ -183,7 +183,7 @@ def phi_J_of(alpha):
 def phi_J_runs(alpha):
     """Runs that determine phi_J(alpha): none if configured; else the scan
     densities at every rate, plus the spheres around their phi_J (for the
-    reference exponent q of MODEL.md Section 6)."""
+    reference exponent q of docs/model.md eq. (6.6))."""
     if configured_phi_J(alpha) is not None:
         return []
     scan = [run_path(alpha, phi, g) for phi in S["phi_scan"] for g in SCAN_RATES]
@@ -241,7 +241,7 @@ def scene_rates(alpha, phi, mu, N, gammadot):
 
 
 def runs_for(figure, phi_J=phi_J_of):
-    """Run files a figure needs (FIGURES.md), within this scale's grid.
+    """Run files a figure needs (docs/figures.md), within this scale's grid.
     ``phi_J``: the function giving phi_J(alpha) on the run grid (the estimate
     passes one that needs no simulation)."""
     a_sphere, a_ellipsoid = 1.0, 1.02
