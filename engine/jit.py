@@ -3,28 +3,38 @@ the engine's options.
 
 * ``cache=True``: machine code is kept on disk, so only the first run of a
   fresh install compiles (see ``engine.cache``).
-* ``fastmath={"contract"}``: a multiply followed by an add may be done as one
-  fused multiply-add (FMA), rounded once instead of twice, so no result is
-  less accurate. It made a sphere step about 20 % faster and an ``alpha = 2``
-  step about 3 % (``python -m engine bench``, numba 0.68, this project's
-  2-core Xeon). Runs stay reproducible bit for bit on a given machine; on a
-  CPU without FMA instructions they differ in the last bits. The other
-  fast-math freedoms (reassociation, approximate division, no NaN or Inf) are
-  not taken: reassociation would make the force sum depend on how the
-  compiler vectorises it, and the stability guard relies on NaN propagating.
+* ``pipeline_class=EngineCompiler``: numba's pipeline plus
+  ``engine.fusion.FuseMultiplyAdd``, which turns each float64 product whose
+  only use is an addition or subtraction into one ``llvm.fma`` (rounded once,
+  so no result is less accurate; a sphere step is about 17 % faster than
+  with separate operations).
+* No fast-math flag. With ``fastmath={"contract"}`` LLVM chose the products
+  to fuse by the code around them, so the copies of one function (compiled
+  on its own, or inside each caller and re-optimised there) rounded
+  differently, and which copy ran depended on what the process had compiled
+  or loaded from the cache before; two inlined copies of the pair terms also
+  differed, so capped spheroids depended on the thread count. Without
+  fast-math flags LLVM keeps every IEEE result: every copy gives the same
+  bits. Reassociation would also make the force sum depend on vectorisation,
+  and the stability guard relies on NaN propagating.
+
+The guarantee: a scene gives the same bits on any number of threads, whether
+its kernels were compiled in the process or loaded from the cache
+(``docs/determinism.md``, ``tests/test_cache_determinism.py``). Never compile
+a kernel with plain ``numba.njit`` or a ``fastmath`` option.
 
 Use it as ``@kernel``, or with numba options, ``@kernel(parallel=True)`` or
 ``@kernel(inline="always")``.
 """
 import numba as nb
 
-#: The floating-point freedoms numba may take (see the module docstring).
-FASTMATH = frozenset({"contract"})
+from .fusion import EngineCompiler
 
 
 def kernel(function=None, **options):
-    """``numba.njit(function, cache=True, fastmath=FASTMATH, **options)``."""
-    options = {"cache": True, "fastmath": set(FASTMATH), **options}
+    """``numba.njit(function, cache=True, pipeline_class=EngineCompiler,
+    **options)``."""
+    options = {"cache": True, "pipeline_class": EngineCompiler, **options}
     if function is None:
         return nb.njit(**options)
     return nb.njit(function, **options)
