@@ -271,11 +271,15 @@ rows:
     measured: {alpha: 1.02, phi: phi_J, gammadot: "1e-8..1e-4"}
     stated: "changes by a factor of about 5 (falls with gammadot)"
     stated_in: "study text; figs 3b, 3c"
+    # "falls with gammadot": v/w falls as gammadot falls, from about the
+    # spheres' value at 1e-4 (where the two behave alike) towards [v/w]0 = 0.11
+    # (S5), a factor of about 5; so v/w(1e-4) / v/w(1e-8) = 5 and the slope of
+    # v/w against log gammadot is positive.
     needs:
       max_rate: 1.0e-4
       why: "the study's statement covers its rates 1e-8..1e-4"
     checks:
-      - label: "v/w(lowest) / v/w(1e-4)"
+      - label: "v/w(1e-4) / v/w(lowest)"
         study: 5.0
         test: equal
         needs:
@@ -284,11 +288,11 @@ rows:
           why: "a factor over 1e-8..1e-4 needs runs spanning that range"
         values:
           ratio:
-            - {from: runs, variable: v_over_w, alpha: 1.02, phi: phi_J, rate: lowest}
             - {from: runs, variable: v_over_w, alpha: 1.02, phi: phi_J, rate: highest}
+            - {from: runs, variable: v_over_w, alpha: 1.02, phi: phi_J, rate: lowest}
           pair: []
       - label: "slope of v/w against log10 gammadot"
-        study: negative
+        study: positive
         test: slope
         x: log_rate
         values: {from: runs, variable: v_over_w, alpha: 1.02, phi: phi_J}
@@ -347,18 +351,16 @@ rows:
         test: equal
         values: {from: runs, variable: W, alpha: 1.02, phi: lowest, phi_below: 0.58,
                  rate: lowest}
-      - label: "W(1e-4) / W(1e-5) at phi_J"
+      # "small increase at high gammadot": at the study's top rate W is
+      # above 1, but only a little (against more than 2 at its lowest rate).
+      - label: "W at phi_J at the study's top rate 1e-4"
         study: 1.0
         test: above
         margin: significant
-        values:
-          ratio:
-            - {from: runs, variable: W, alpha: 1.02, phi: phi_J, rate: highest}
-            - {from: runs, variable: W, alpha: 1.02, phi: phi_J, rate: {nearest: 1.0e-5}}
-          pair: []
+        values: {from: runs, variable: W, alpha: 1.02, phi: phi_J, rate: {nearest: 1.0e-4}}
         needs:
           lowest_rate_max: 1.0e-4
-          why: "the high-rate end of the study's range (1e-5..1e-4)"
+          why: "the high-rate end of the study's range"
 
   - id: S15
     kind: number
@@ -384,11 +386,14 @@ rows:
         test: equal
         values:
           exponent: {from: runs, variable: p, alpha: 1.0, phi_below: 0.58}
-      - label: "d ln p / d ln gammadot, lowest phi >= 0.58"
+      # Newtonian between phi = 0.58 and jamming, not at phi_J itself
+      # (where p ~ gammadot^q with q < 1).
+      - label: "d ln p / d ln gammadot, lowest phi in 0.58..0.62"
         study: 1.0
         test: equal
         values:
-          exponent: {from: runs, variable: p, alpha: 1.0, phi: lowest, phi_min: 0.58}
+          exponent: {from: runs, variable: p, alpha: 1.0, phi: lowest, phi_min: 0.58,
+                     phi_max: 0.62}
 
   - id: A1
     kind: trend
