@@ -119,17 +119,12 @@ def read(path):
     """The run file at ``path`` as a loaded ``xarray.Dataset``; raises
     ``RunViewError`` (one line) for a missing or unreadable file or a file
     that is not a run."""
-    import xarray as xr
+    from analysis.aggregate import AggregationError, open_dataset
 
-    path = Path(path)
-    if not path.is_file():
-        raise RunViewError(f"cannot read {path}: no such file")
     try:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            ds = ds.load()
-    except Exception as error:  # noqa: BLE001 - any failure: an unreadable file
-        message = " ".join(str(error).split()) or type(error).__name__
-        raise RunViewError(f"cannot read {path} as netCDF: {message}") from None
+        ds = open_dataset(path, what="run file")
+    except AggregationError as error:
+        raise RunViewError(str(error)) from None
     if not is_run(ds):
         hint = (" (it has a 'run' dimension: an aggregated dataset such as runs.nc)"
                 if "run" in ds.dims else "")

@@ -133,11 +133,11 @@ def _error_line(capsys, argv):
 
 def test_command_line_errors_are_one_line(run_file, tmp_path, capsys):
     png = str(tmp_path / "x.png")
-    assert "no such file" in _error_line(capsys, ["run", str(tmp_path / "none.nc"),
+    assert "is missing" in _error_line(capsys, ["run", str(tmp_path / "none.nc"),
                                                   "--png", png])
     garbage = tmp_path / "garbage.nc"
     garbage.write_text("not netCDF\n")
-    assert "cannot read" in _error_line(capsys, ["run", str(garbage), "--png", png])
+    assert "cannot be read" in _error_line(capsys, ["run", str(garbage), "--png", png])
     from analysis.aggregate import aggregate, write
 
     runs = tmp_path / "runs.nc"
