@@ -5,7 +5,7 @@ study's spheres' value 1/2 at gammadot -> 0 (S10) as a star on the left edge;
 one legend for the figure."""
 import numpy as np
 
-from .common import (no_data, note, panels, rate_curves, study_mark, study_value,
+from .common import (no_data, panels, rate_curves, study_mark, study_value,
                      unconverged_handle)
 
 
@@ -33,7 +33,7 @@ def draw(data):
         if large:
             study_mark(ax, sign * study_value("S10", name),
                        label=r"study: spheres 1/2 ($\dot\gamma\to0$)")
-            note(ax, f"$N={N}$")
+            ax.set_title(f"$N={N}$", loc="right", fontsize=7)
         unconverged |= any(fit is not None and not fit["converged"] for _, fit in drawn)
         for handle, label in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(label, handle)

@@ -483,7 +483,7 @@ def test_fig11_one_legend_with_alphas_reference_and_unconverged():
     labels = _legend_texts(fig.legends[0]) if fig.legends else []
     reference = [line for line in _study_marks(axes[2])
                  if np.isclose(line.get_ydata()[0], -STUDY.value("S10", "wz_over_gammadot"))]
-    n_text = texts(axes[2])
+    n_text = texts(axes[2]) + " " + axes[2].get_title(loc="right")
     plt.close(fig)
     assert all(ax.get_legend() is None for ax in axes)
     assert [label for label in labels if r"\alpha" in label] == \
