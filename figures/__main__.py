@@ -18,6 +18,14 @@ COST_PROG = "python -m figures cost"
 RUN_PROG = "python -m figures run"
 
 
+def _add_outputs(parser):
+    """The --pdf and --png a figure is written to (both required)."""
+    parser.add_argument("--pdf", required=True, metavar="OUT.pdf",
+                        help="vector PDF to write (required)")
+    parser.add_argument("--png", required=True, metavar="OUT.png",
+                        help="PNG to write (required)")
+
+
 def figure_parser():
     parser = argparse.ArgumentParser(
         prog=FIGURE_PROG,
@@ -36,10 +44,7 @@ def figure_parser():
     parser.add_argument("--phi-j", nargs="*", default=[], metavar="PHI_J.nc",
                         help="phi_J files, one per aspect ratio (python -m analysis "
                              "phi-j) (default: none, no phi_J lines)")
-    parser.add_argument("--pdf", required=True, metavar="OUT.pdf",
-                        help="vector PDF to write (required)")
-    parser.add_argument("--png", required=True, metavar="OUT.png",
-                        help="PNG to write (required)")
+    _add_outputs(parser)
     return parser
 
 
@@ -50,10 +55,7 @@ def cost_parser():
     parser.add_argument("--table", required=True, metavar="COST.csv",
                         help="the cost-accuracy table (python -m analysis cost-table) "
                              "(required)")
-    parser.add_argument("--pdf", required=True, metavar="OUT.pdf",
-                        help="vector PDF to write (required)")
-    parser.add_argument("--png", required=True, metavar="OUT.png",
-                        help="PNG to write (required)")
+    _add_outputs(parser)
     return parser
 
 
