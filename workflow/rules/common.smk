@@ -142,9 +142,9 @@ def run_path(alpha, phi, gammadot, mu=math.inf, N=None):
                            N=S["N"] if N is None else N)
 
 
-def nearest_rate(target, rates=None):
-    """The sweep rate (or one of ``rates``) nearest ``target`` on a log scale."""
-    return min(rates or SWEEP_RATES, key=lambda g: abs(math.log(g / target)))
+def nearest_rate(target):
+    """The sweep rate nearest ``target`` on a log scale."""
+    return min(SWEEP_RATES, key=lambda g: abs(math.log(g / target)))
 
 
 def spanning_rates():
