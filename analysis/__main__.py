@@ -26,24 +26,18 @@ EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot
 
 def _aggregate(args):
     ds = aggregation.aggregate(args.runs)
-    aggregation.write(ds, args.out)
+    aggregation.write_runs(ds, args.out, args.command)
     print(f"aggregated {ds.sizes['run']} runs into {args.out}")
 
 
 def _extrapolate(args):
     from .fits import fit_dataset
 
-    ds = aggregation.open_dataset(args.runs, "extrapolate: runs file")
-    missing = [key for key in aggregation.SCENE_COORDINATES if key not in ds.variables]
-    if "run" not in ds.dims or missing:
-        raise ValueError(f"extrapolate: {args.runs} is not an aggregate of runs (no "
-                         f"'run' dimension or no {', '.join(missing)}): make it with "
-                         f"python -m analysis aggregate")
-    grid = aggregation.to_grid(ds)
+    grid = aggregation.to_grid(aggregation.open_runs(args.runs, "extrapolate: runs file"))
     names = [name for name in EXTRAPOLATED if name in grid and f"{name}_err" in grid]
     fits = fit_dataset(grid, dim="gammadot", variables=names)
     fits.attrs["title"] = "shearjam: fits Q = Q0 + a gammadot^b at fixed alpha, phi, mu, N"
-    aggregation.write(fits, args.out)
+    aggregation.write(fits, args.out, args.command)
     print(f"extrapolated {', '.join(names)} into {args.out}")
 
 
@@ -85,7 +79,7 @@ def _phi_j(args):
     result["phi_J_used"].attrs = {"units": "1", "long_name":
                                   "phi_J rounded to the run grid (0.001), used for runs"}
     result.attrs["title"] = f"shearjam: jamming density at alpha = {alpha:g}"
-    aggregation.write(result, args.out)
+    aggregation.write(result, args.out, args.command)
     print(f"phi_J(alpha={alpha:g}) = {float(result['phi_J'].values[0]):.4f} "
           f"({result['method'].values[0]}) into {args.out}")
 
@@ -101,8 +95,9 @@ def _merge_phi_j(args):
                              f"alpha): make it with python -m analysis phi-j")
         parts.append(part)
     merged = xr.concat(parts, dim="alpha").sortby("alpha")
+    merged.attrs.pop("history", None)  # the parts' own histories stay in the parts
     merged.attrs["title"] = "shearjam: jamming densities phi_J(alpha)"
-    aggregation.write(merged, args.out)
+    aggregation.write(merged, args.out, args.command)
     print(f"merged {len(parts)} phi_J values into {args.out}")
 
 
@@ -127,7 +122,7 @@ def _cost_table(args):
 def _record_unstable(args):
     from . import cost
 
-    message = cost.record_unstable(args.log, args.out)
+    message = cost.record_unstable(args.log, args.out, command=args.command)
     print(f"recorded unstable run in {args.out}: {message}")
 
 
@@ -155,7 +150,7 @@ def _compare(args):
     from . import compare, study
 
     reference = study.load(args.study)
-    runs = aggregation.open_dataset(args.runs, "compare: runs file")
+    runs = aggregation.open_runs(args.runs, "compare: runs file")
     extrapolations = aggregation.open_dataset(args.extrapolations,
                                               "compare: extrapolations file")
     phi_J = aggregation.open_dataset(args.phi_j, "compare: phi_J file")
@@ -190,7 +185,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("aggregate", help="stack run files into one dataset")
-    p.add_argument("out", help="the aggregate to write (netCDF, runs along 'run')")
+    p.add_argument("out", help="the set of runs to write (netCDF, on a grid over alpha, phi, "
+                        "gammadot, mu, N)")
     p.add_argument("runs", nargs="+", help="run files of python -m engine run")
     p.set_defaults(handler=_aggregate)
     p = sub.add_parser("extrapolate", help="fit Q0 + a gammadot^b for every quantity")
@@ -234,7 +230,7 @@ def main(argv=None):
     p.set_defaults(handler=_engine_speed)
     p = sub.add_parser("compare", help="our results against the study's reported values "
                                        "and trends (analysis/study.yaml)")
-    p.add_argument("--runs", required=True, help="runs.nc, the aggregate of every run")
+    p.add_argument("--runs", required=True, help="runs.nc, the set of every run (python -m analysis aggregate)")
     p.add_argument("--extrapolations", required=True,
                    help="extrapolations.nc, the fits Q0 + a gammadot^b")
     p.add_argument("--phi-j", required=True, help="phi_J.nc, phi_J of every alpha")
@@ -246,6 +242,8 @@ def main(argv=None):
                         "analysis/study.yaml)")
     p.set_defaults(handler=_compare)
     args = parser.parse_args(argv)
+    args.command = aggregation.command_line(
+        ["python -m analysis", *(sys.argv[1:] if argv is None else argv)])
     try:
         args.handler(args)
     except (ValueError, OSError) as error:

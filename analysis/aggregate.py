@@ -1,27 +1,63 @@
-"""All runs of a set into one dataset.
+"""All runs of a set into one dataset, and the files the analysis writes.
 
 Each run file (``engine.output``) holds scalar summary values ``Q`` with
 errors ``Q_err`` and global attributes with its scene and provenance. The
-aggregate stacks them along a dimension ``run``:
+runs of a set are held two ways:
 
-* every summary value and its error is a variable along ``run``;
-* the scene parameters ``alpha, phi, gammadot, mu, N`` are coordinates along
-  ``run`` (select with ``ds.where(...)`` or ``select``);
-* per-run provenance (code version, numba version, wall time, steps, speed,
-  whether resumed, the file it came from) is kept as variables along
-  ``run``, so runs from different code versions combine without conflicts.
+* **in memory, a table along ``run``** (``aggregate``, ``open_runs``): every
+  summary value, its error and the per-run provenance (code version, numba
+  version, wall time, steps, speed, whether resumed, seed, the file it came
+  from) are variables along ``run``; the scene parameters ``alpha, phi,
+  gammadot, mu, N`` are coordinates along ``run`` (pick runs with ``select``);
+* **on disk, a grid** (``write_runs``, the layout of ``runs.nc`` and the
+  figures' ``figN-runs.nc``): the same variables over the dimensions
+  ``alpha, phi, gammadot, mu, N``, NaN (or an empty string) where that scene
+  was not run, so that ``xr.open_dataset("runs.nc").sel(alpha=1.02,
+  phi=0.652)`` works without this package. A cell was run when its
+  ``source_file`` is not empty. ``open_runs`` turns the grid back into the
+  table, in the order of the grid.
 
 Runs whose summary lacks a variable (a group that was not measured) get NaN
-there.
+there. Two run files of the same scene are an error (the grid has one cell
+per scene). Every file written here carries the CF attributes ``source``
+(what made it) and ``history`` (when, and the command), ``stamp``.
 """
+import datetime
+import os
+import sys
 from pathlib import Path
 
 import numpy as np
 
 SCENE_COORDINATES = ("alpha", "phi", "gammadot", "mu", "N")
-PROVENANCE = ("code_version", "numba_version", "wall_time", "steps",
-              "particle_steps_per_second", "resumed", "init_from", "seed", "dt",
-              "integrator", "contact_tolerance", "warmup_strain", "production_strain")
+#: CF ``units`` and ``long_name`` of the scene coordinates (docs/model.md, section 2).
+COORDINATE_ATTRIBUTES = {
+    "alpha": {"units": "1", "long_name": "aspect ratio a/b of the spheroids"},
+    "phi": {"units": "1", "long_name": "packing fraction"},
+    "gammadot": {"units": "t0^-1", "long_name": "shear rate"},
+    "mu": {"units": "1", "long_name": "cap on the tangential dissipative force relative "
+                                      "to the elastic one (inf: no cap)"},
+    "N": {"units": "1", "long_name": "number of particles"},
+}
+#: Per-run provenance kept from each run file's attributes: name -> (units, long_name).
+PROVENANCE = {
+    "code_version": ("", "code version of the engine that made the run"),
+    "numba_version": ("", "numba version of the run"),
+    "wall_time": ("s", "wall time of the run"),
+    "steps": ("1", "time steps of the run"),
+    "particle_steps_per_second": ("s^-1", "speed of the run"),
+    "resumed": ("1", "1 if the run was resumed from a checkpoint"),
+    "init_from": ("", "run file the run started from (empty: a fresh start)"),
+    "seed": ("1", "seed of the random initial state"),
+    "dt": ("t0", "time step"),
+    "integrator": ("", "time integrator"),
+    "contact_tolerance": ("1", "tolerance of the contact solver on lambda"),
+    "warmup_strain": ("1", "strain discarded as warm-up"),
+    "production_strain": ("1", "strain over which the summary values are averaged"),
+}
+#: The table's variable naming the run file of each run; on the grid, empty
+#: where a scene was not run.
+SOURCE_FILE = "source_file"
 
 
 class AggregationError(ValueError):
@@ -46,10 +82,6 @@ def open_dataset(path, what="aggregate: run file"):
         raise AggregationError(f"{what} {path} cannot be read: {message}") from None
 
 
-def _open(path):
-    return open_dataset(path)
-
-
 def summary_names(ds):
     """Names of the scalar summary values of one run (those with an
     ``_err`` companion)."""
@@ -58,10 +90,10 @@ def summary_names(ds):
 
 
 def aggregate(paths):
-    """Stack the run files ``paths`` into one ``xarray.Dataset`` along ``run``."""
+    """The run files ``paths`` as one table (an ``xarray.Dataset`` along ``run``)."""
     import xarray as xr
 
-    runs = [(_open(path), str(path)) for path in dict.fromkeys(str(p) for p in paths)]
+    runs = [(open_dataset(path), str(path)) for path in dict.fromkeys(str(p) for p in paths)]
     names, meta = [], {}
     for ds, _ in runs:
         for name in summary_names(ds):
@@ -81,25 +113,86 @@ def aggregate(paths):
         except KeyError:
             missing = next(p for ds, p in runs if key not in ds.attrs)
             raise AggregationError(f"aggregate: {missing} has no attribute {key}") from None
-        coords[key] = ("run", np.array(values, dtype=np.int64 if key == "N" else float))
-    for key in PROVENANCE:
+        coords[key] = xr.Variable(("run",), np.array(values, dtype=np.int64 if key == "N"
+                                                     else float), COORDINATE_ATTRIBUTES[key])
+    _check_one_run_per_scene(coords, [p for _, p in runs])
+    for key, (units, long_name) in PROVENANCE.items():
         values = [ds.attrs.get(key, "") for ds, _ in runs]
+        attrs = {"long_name": long_name, **({"units": units} if units else {})}
         if all(isinstance(v, (int, float, np.number)) for v in values):
-            variables[key] = xr.Variable(("run",), np.array(values, dtype=float))
+            variables[key] = xr.Variable(("run",), np.array(values, dtype=float), attrs)
         else:
             variables[key] = xr.Variable(("run",), np.array([str(v) for v in values],
-                                                            dtype=object))
-    variables["source_file"] = xr.Variable(("run",), np.array([p for _, p in runs],
-                                                             dtype=object))
+                                                            dtype=object), attrs)
+    variables[SOURCE_FILE] = xr.Variable(("run",), np.array([p for _, p in runs], dtype=object),
+                                         {"long_name": "run file the values come from"})
     out = xr.Dataset(variables, coords=coords)
     out.attrs["title"] = "shearjam: summary values of all runs of a set"
     out.attrs["runs"] = len(runs)
     return out
 
 
+def _check_one_run_per_scene(coords, paths):
+    seen = {}
+    for k, path in enumerate(paths):
+        scene = tuple(coords[key].values[k].item() for key in SCENE_COORDINATES)
+        if scene in seen:
+            described = ", ".join(f"{key} {value:g}" for key, value in
+                                  zip(SCENE_COORDINATES, scene))
+            raise AggregationError(f"aggregate: {seen[scene]} and {path} are runs of the same "
+                                   f"scene ({described}); a set holds one run per scene")
+        seen[scene] = path
+
+
+def gridded(table):
+    """The table of runs on the grid ``alpha, phi, gammadot, mu, N``: the
+    layout of ``runs.nc`` (NaN, or an empty string, where a scene was not run)."""
+    if SOURCE_FILE not in table:
+        raise AggregationError(f"a table of runs needs the variable {SOURCE_FILE} (the run "
+                               "file of each run): make it with analysis.aggregate.aggregate")
+    grid = _unstack(table)
+    grid.attrs = dict(table.attrs)
+    return grid
+
+
+def _unstack(table):
+    grid = table.set_index(run=list(SCENE_COORDINATES)).unstack("run")
+    for name, var in grid.data_vars.items():
+        if var.dtype == object:  # strings: '' rather than NaN in the empty cells
+            grid[name] = var.fillna("")
+    for key in SCENE_COORDINATES:
+        grid[key].attrs.update(COORDINATE_ATTRIBUTES[key])
+    return grid
+
+
+def runs_table(grid):
+    """The runs of a gridded set (``gridded``, ``runs.nc``) as a table along
+    ``run``, one entry per cell that was run, in the order of the grid."""
+    flat = grid.stack(run=list(SCENE_COORDINATES))
+    ran = np.array([bool(name) for name in flat[SOURCE_FILE].values])
+    flat = flat.isel(run=np.flatnonzero(ran)).reset_index("run")
+    flat = flat.set_coords(list(SCENE_COORDINATES))
+    for key in SCENE_COORDINATES:
+        flat[key].attrs = dict(COORDINATE_ATTRIBUTES[key])
+    flat["N"] = flat["N"].astype(np.int64)
+    return flat
+
+
+def open_runs(path, what="runs file"):
+    """The set of runs in ``path`` (written by ``write_runs``) as a table
+    along ``run``; ``AggregationError`` if it is not such a set."""
+    grid = open_dataset(path, what)
+    missing = [key for key in (*SCENE_COORDINATES, SOURCE_FILE) if key not in grid.variables]
+    if missing or any(key not in grid.dims for key in SCENE_COORDINATES):
+        raise AggregationError(f"{what} {path} is not a set of runs (no grid over "
+                               f"{', '.join(SCENE_COORDINATES)} with {SOURCE_FILE}): make it "
+                               f"with python -m analysis aggregate")
+    return runs_table(grid)
+
+
 def select(ds, **scene):
-    """The runs of ``ds`` that match the given scene values (floats compared
-    to 1e-9 relative), sorted by shear rate."""
+    """The runs of the table ``ds`` that match the given scene values (floats
+    compared to 1e-9 relative), sorted by shear rate."""
     mask = np.ones(ds.sizes["run"], dtype=bool)
     for key, value in scene.items():
         coordinate = ds[key].values
@@ -111,14 +204,31 @@ def select(ds, **scene):
     return picked.sortby("gammadot")
 
 
-def write(ds, path):
-    """Write atomically (temporary name, then rename)."""
-    import os
+def stamp(ds, command):
+    """Set the CF attributes ``source`` (this package and its version) and
+    append to ``history`` the UTC time and ``command`` (what made ``ds``)."""
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
+        package = version("shearjam")
+    except PackageNotFoundError:
+        package = "unknown"
+    ds.attrs["source"] = f"shearjam {package} analysis, from run files of the shearjam engine"
+    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    entry = f"{now}: {command}"
+    previous = ds.attrs.get("history", "")
+    ds.attrs["history"] = f"{previous}\n{entry}" if previous else entry
+    return ds
+
+
+def write(ds, path, command=None):
+    """Write ``ds`` atomically (temporary name, then rename), stamped with
+    ``command`` (default: this process's command line)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise AggregationError(f"cannot write {path}: folder {folder} does not exist")
+    ds = stamp(ds.copy(), command or command_line())
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         ds.to_netcdf(tmp, engine="netcdf4")
@@ -130,11 +240,28 @@ def write(ds, path):
             tmp.unlink()
 
 
+def write_runs(table, path, command=None):
+    """Write a table of runs (``aggregate``) as its grid (``gridded``)."""
+    write(gridded(table), path, command)
+
+
+def command_line(words=None, most=12):
+    """``words`` (default: this process's command line) as one string, a
+    long list of input files shortened: an aggregate of the paper scale
+    names thousands of run files."""
+    if words is None:
+        words = [Path(sys.argv[0]).name if sys.argv else "python", *sys.argv[1:]]
+        if words[0] == "__main__.py":
+            words[0] = "python -m analysis"
+    words = list(words)
+    if len(words) > most:
+        words = words[:most] + [f"... ({len(words) - most} more arguments)"]
+    return " ".join(words)
+
+
 def to_grid(ds):
-    """The runs on a grid over ``alpha, phi, gammadot, mu, N`` (NaN where a
-    combination was not run), for fits along ``gammadot``. Provenance
-    variables are dropped."""
+    """The numeric summary values of a table of runs on the grid over
+    ``alpha, phi, gammadot, mu, N``, for fits along ``gammadot``."""
     numeric = [name for name, var in ds.data_vars.items()
                if var.dtype.kind == "f" and name not in PROVENANCE]
-    indexed = ds[numeric].set_index(run=list(SCENE_COORDINATES))
-    return indexed.unstack("run")
+    return _unstack(ds[numeric])

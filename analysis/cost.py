@@ -255,7 +255,7 @@ def read_cost_run(path):
     return record
 
 
-def record_unstable(log_path, out, settings=None):
+def record_unstable(log_path, out, settings=None, command=None):
     """Write the marker of a run that stopped with a numerical instability:
     a netCDF file with ``status = "unstable"`` and the engine's message (the
     last ``error:`` line of its log)."""
@@ -272,7 +272,7 @@ def record_unstable(log_path, out, settings=None):
     ds = xr.Dataset(attrs={"status": "unstable", "message": message,
                            "title": "shearjam cost study: run stopped unstable",
                            **{k: v for k, v in (settings or {}).items()}})
-    write(ds, out)
+    write(ds, out, command)
     return message
 
 

@@ -18,7 +18,7 @@ it back):
   start (``--init-from``);
 * global attributes: every scene parameter under its own name, the run
   specification, code and numba versions, cost and provenance (see
-  ``engine.run``).
+  ``engine.run``), and the CF attributes ``source`` and ``history``.
 
 Only a complete run is written, to a temporary name in the same folder and
 then renamed (``os.replace``), so a file with the final name is always whole.
@@ -106,7 +106,18 @@ def build_dataset(summary, summary_meta, series, series_meta, strain, final, att
         "units": "1", "long_name": "strain of the final configuration"})
     ds = xr.Dataset(variables)
     ds.attrs = {key: _attr_value(value) for key, value in attrs.items()}
+    ds.attrs.update(_cf_provenance(attrs))
     return ds
+
+
+def _cf_provenance(attrs):
+    """The CF attributes ``source`` (what made the file) and ``history``
+    (when, and the command), from the run's own provenance attributes."""
+    source = (f"shearjam engine {attrs.get('code_version', 'unknown')} (numba "
+              f"{attrs.get('numba_version', 'unknown')}): zero-temperature shear of "
+              "bidisperse spheroids")
+    history = f"{attrs.get('created', '')}: {attrs.get('command', '') or 'engine.run.execute'}"
+    return {"source": source, "history": history}
 
 
 def write_dataset(path, dataset):

@@ -109,8 +109,9 @@ class FigureData:
 
 
 def load(runs_path, extrapolations_path, phi_J_paths):
-    with xr.open_dataset(runs_path, engine="netcdf4") as runs:
-        runs = runs.load()
+    from analysis.aggregate import open_runs
+
+    runs = open_runs(runs_path)
     with xr.open_dataset(extrapolations_path, engine="netcdf4") as ex:
         ex = ex.load()
     parts = []

@@ -119,15 +119,15 @@ def read(path):
     """The run file at ``path`` as a loaded ``xarray.Dataset``; raises
     ``RunViewError`` (one line) for a missing or unreadable file or a file
     that is not a run."""
-    from analysis.aggregate import AggregationError, open_dataset
+    from analysis.aggregate import SOURCE_FILE, AggregationError, open_dataset
 
     try:
         ds = open_dataset(path, what="run file")
     except AggregationError as error:
         raise RunViewError(str(error)) from None
     if not is_run(ds):
-        hint = (" (it has a 'run' dimension: an aggregated dataset such as runs.nc)"
-                if "run" in ds.dims else "")
+        hint = (" (it is a set of runs such as runs.nc)"
+                if SOURCE_FILE in ds.data_vars else "")
         raise RunViewError(f"{path} is not a run file of python -m engine run: no time "
                            f"series along strain{hint}")
     return ds

@@ -252,7 +252,7 @@ def test_aggregate_into_a_missing_folder(runs, capsys, tmp_path):
 
 @pytest.mark.parametrize("kind, message", [
     ("missing", "is missing"), ("truncated", "cannot be read"),
-    ("foreign", "is not an aggregate of runs"), ("run file", "is not an aggregate of runs"),
+    ("foreign", "is not a set of runs"), ("run file", "is not a set of runs"),
 ])
 def test_extrapolate_from_a_bad_aggregate(runs, aggregate, kind, message, capsys, tmp_path):
     """Criterion: ``analysis extrapolate`` from a missing, unreadable or

@@ -12,7 +12,7 @@ import yaml
 
 from analysis import compare, study
 from analysis.__main__ import EXTRAPOLATED, main as analysis_main
-from analysis.aggregate import to_grid
+from analysis.aggregate import to_grid, write_runs
 from analysis.fits import fit_dataset
 
 ALPHAS = (1.0, 1.02, 1.1, 1.2, 1.3, 1.5, 2.0, 2.5)
@@ -49,6 +49,8 @@ def synthetic(rates=RATES):
               "mu": ("run", [math.inf] * len(scenes)),
               "N": ("run", np.full(len(scenes), N, dtype=np.int64))}
     runs = xr.Dataset(variables, coords=coords)
+    runs["source_file"] = ("run", np.array([f"run{k}.nc" for k in range(len(scenes))],
+                                           dtype=object))
     ex = fit_dataset(to_grid(runs), dim="gammadot", variables=list(EXTRAPOLATED))
     phi = xr.Dataset({
         "phi_J": ("alpha", [phi_J(a) for a in ALPHAS]),
@@ -283,7 +285,10 @@ def _write(datasets, folder):
     paths = []
     for name, ds in zip(("runs", "extrapolations", "phi_J"), datasets):
         path = folder / f"{name}.nc"
-        ds.to_netcdf(path, engine="netcdf4")
+        if name == "runs":
+            write_runs(ds, path)
+        else:
+            ds.to_netcdf(path, engine="netcdf4")
         paths.append(str(path))
     return paths
 
@@ -323,7 +328,7 @@ def test_command_line_refuses_a_missing_or_malformed_input(tmp_path, datasets, w
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: compare:"), result.stderr
     assert ("missing.nc is missing" in lines[0]) if which != "malformed" \
-        else f"{phi} is not an aggregate of runs" in lines[0]
+        else f"{phi} is not a set of runs" in lines[0]
     assert not (tmp_path / "c.csv").exists()
 
 

@@ -17,6 +17,7 @@ import xarray as xr
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from analysis.aggregate import write_runs  # noqa: E402
 from analysis.study import load as load_study  # noqa: E402
 from figures.common import NO_DATA, FigureData, load  # noqa: E402
 
@@ -80,6 +81,8 @@ def synthetic(unconverged=()):
               for k, key in enumerate(("alpha", "phi", "gammadot", "mu", "N"))}
     runs_ds = xr.Dataset(variables, coords=coords)
     runs_ds["wall_time"] = ("run", np.ones(len(runs)))
+    runs_ds["source_file"] = ("run", np.array([f"run{k}.nc" for k in range(len(runs))],
+                                              dtype=object))
 
     mus, Ns = [0.1, math.inf], [N_SMALL, N_LARGE]
     present = {(a, phi, mu, N) for a, phi, _, mu, N in runs}
@@ -356,7 +359,7 @@ def test_no_runs_at_all(name):
 
 def test_command_line_writes_pdf_and_png(tmp_path):
     runs, ex, phi_J = synthetic()
-    runs.to_netcdf(tmp_path / "runs.nc", engine="netcdf4")
+    write_runs(runs, tmp_path / "runs.nc")
     ex.to_netcdf(tmp_path / "ex.nc", engine="netcdf4")
     parts = []
     for k, alpha in enumerate(ALPHAS):

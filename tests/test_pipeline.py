@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from analysis.aggregate import open_runs
+
 REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile")]
 FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11"]
@@ -125,8 +127,11 @@ def test_smoke_datasets_have_the_expected_variables(smoke):
                      "power_in", "power_dissipated"):
             assert name in runs and f"{name}_err" in runs, name
         for coordinate in ("alpha", "phi", "gammadot", "mu", "N"):
-            assert coordinate in runs.coords
-        assert "code_version" in runs
+            assert coordinate in runs.dims and runs[coordinate].attrs["long_name"]
+        assert "code_version" in runs and "aggregate" in runs.attrs["history"]
+        first = open_runs(smoke / "runs.nc").isel(run=0)
+        scene = {key: first[key].item() for key in ("alpha", "phi", "gammadot", "mu", "N")}
+        assert runs["p"].sel(scene).item() == first["p"].item()  # selectable by scene
     with xr.open_dataset(smoke / "extrapolations.nc", engine="netcdf4") as ex:
         for name in ("W", "v_over_w", "frac_T", "wz_over_gammadot"):
             assert f"{name}_0" in ex and f"{name}_0_err" in ex

@@ -138,12 +138,12 @@ def test_command_line_errors_are_one_line(run_file, tmp_path, capsys):
     garbage = tmp_path / "garbage.nc"
     garbage.write_text("not netCDF\n")
     assert "cannot be read" in _error_line(capsys, ["run", str(garbage), "--png", png])
-    from analysis.aggregate import aggregate, write
+    from analysis.aggregate import aggregate, write_runs
 
     runs = tmp_path / "runs.nc"
-    write(aggregate([str(run_file)]), runs)
+    write_runs(aggregate([str(run_file)]), runs)
     err = _error_line(capsys, ["run", str(runs), "--png", png])
-    assert "not a run file" in err and "runs.nc" in err
+    assert "not a run file" in err and "a set of runs" in err
     assert "unknown series" in _error_line(capsys, ["run", str(run_file), "--png", png,
                                                     "--series", "nope"])
     assert not (tmp_path / "x.png").exists()
