@@ -231,7 +231,10 @@ def write(ds, path, command=None):
     ds = stamp(ds.copy(), command or command_line())
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        # Compressed: the grid of a scale is mostly empty cells (NaN).
+        encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items()
+                    if var.dtype.kind in "fiu" and var.ndim > 0}
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
         os.replace(tmp, path)
     except OSError as error:
         raise AggregationError(f"cannot write {path}: {error.strerror or error}") from None
