@@ -438,7 +438,7 @@ def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
         lo, hi = values.min(), values.max()
         span = max(hi - lo, 0.1 * max(abs(lo), abs(hi)), 1e-12)
         near = (y >= lo - 1.5 * span) & (y <= hi + 1.5 * span)
-        off = [x for x, k, n in zip(xs, ~ok, near) if k and not n]
+        off = [(x, v) for x, v, k, n in zip(xs, y, ~ok, near) if k and not n]
         inside = (~ok) & near
     if inside.any():
         ax.plot(xs[inside], y[inside], ls="none", mfc="none", color=color,
@@ -457,7 +457,7 @@ def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
             ax.set_ylim(lo - 0.1 * span, hi + 0.1 * span)
     if off:
         ax.text(0.97, 0.03, "off scale, fit not converged: " +
-                ", ".join(rf"$\alpha={x:g}$" for x in off), transform=ax.transAxes,
+                ", ".join(rf"$\alpha={x:g}$ ({v:.3g})" for x, v in off), transform=ax.transAxes,
                 ha="right", va="bottom", fontsize=6, color=color)
     return int((~ok).sum())
 

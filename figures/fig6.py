@@ -42,9 +42,9 @@ def draw(data):
         row, at = STUDY_VALUES[name]
         reference = sign * study_value(row, name)
         xs, fits = _fits(data, name, subset)
-        if xs:  # the spheres' 1/2 in d also sets the range, as a guide
+        if xs:  # the study's value also sets the range: a guide when no fit converged
             unconverged += plot_extrapolated(ax, xs, fits, sign=sign, marker="o", color="k",
-                                             reference=reference if ax is d else None)
+                                             reference=reference)
         else:
             no_data(ax, f"{name} extrapolated")
         study_mark(ax, reference, x=at,

@@ -311,6 +311,16 @@ def test_fig6_unconverged_fit_does_not_set_the_scale():
     assert "not converged" in text and hi < 10
 
 
+def test_fig6_no_converged_fit_leaves_the_scale_to_the_study():
+    """Panel a with no converged W0 (runaway Q0 = 100): the study's W0 sets
+    the range and the runaway values are listed as off scale."""
+    fig = draw("fig6", FigureData(*synthetic(unconverged=[("W", 1.02), ("W", 1.5)])))
+    a = visible_axes(fig)[0]
+    text, (_, hi) = texts(a), a.get_ylim()
+    plt.close(fig)
+    assert "off scale, fit not converged" in text and "(100)" in text and hi < 10
+
+
 def test_fig5_spheres_big_open_circles(data):
     fig = draw("fig5", data)
     a = visible_axes(fig)[0]
