@@ -11,7 +11,7 @@ and ``Q0`` is the ``gammadot -> 0`` value. The fit minimises
 
 with ``scipy.optimize.curve_fit(sigma=s, absolute_sigma=True)``: the errors
 are taken as absolute one-sigma errors (they come from the batch-means
-analysis of ``analysis.statistics``), so the parameter covariance is
+analysis of ``timeseries.errors``), so the parameter covariance is
 ``(J^T W J)^-1`` at the minimum, ``W = diag(1/s_k^2)``, and is *not* rescaled
 by ``chi2/dof``. ``chi2`` and ``dof = n - 3`` are reported so that a poor fit
 can be seen.

@@ -21,7 +21,7 @@ one, never a partial file.
 ``load`` refuses, with a one-line ``CheckpointError`` that names the file and
 says why, a file that is unreadable, truncated or corrupt (zip CRC or array
 checksum), of another format version, written by another code version (the
-SHA-256 of the engine's and the statistics' source files differs), or of
+SHA-256 of the source files of ``engine`` and ``timeseries`` differs), or of
 another scene (naming the first parameter that differs), run specification or
 initial state. Every message ends with the hint to start over with
 ``--restart``.
@@ -41,7 +41,7 @@ FORMAT_VERSION = 1
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 #: Source files whose content defines the code version of a checkpoint.
-_SOURCE_GLOBS = ("engine/*.py", "analysis/statistics.py")
+_SOURCE_GLOBS = ("engine/*.py", "timeseries/*.py")
 RESTART_HINT = "use --restart to start over"
 
 
@@ -51,7 +51,8 @@ class CheckpointError(RuntimeError):
 
 @lru_cache(maxsize=1)
 def source_hash():
-    """SHA-256 of the engine's (and the statistics') Python sources."""
+    """SHA-256 of the Python sources of ``engine`` and ``timeseries`` (the
+    statistics of a run's summary, and its stopping rules)."""
     digest = hashlib.sha256()
     for pattern in _SOURCE_GLOBS:
         for path in sorted(_PACKAGE_ROOT.glob(pattern)):
@@ -79,7 +80,7 @@ def code_version():
                 capture_output=True, text=True, timeout=10, check=True).stdout.strip()
             dirty = subprocess.run(
                 ["git", "-C", str(_PACKAGE_ROOT), "status", "--porcelain", "--",
-                 "engine", "analysis"],
+                 "engine", "timeseries", "analysis"],
                 capture_output=True, text=True, timeout=10, check=True).stdout.strip()
             parts.append(f"g{commit}" + (".dirty" if dirty else ""))
         except (OSError, subprocess.SubprocessError):

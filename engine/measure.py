@@ -381,7 +381,7 @@ def summarise(series, scene, groups):
     fractions of the averaged contact sums); its error is the jackknife over
     blocks of that function, which includes the correlations between series.
     """
-    from analysis.statistics import estimate
+    from timeseries.errors import estimate
 
     gammadot = scene.gammadot
     n = scene.N

@@ -5,7 +5,7 @@ it back):
 
 * summary variables (scalars) ``p, sigma, eta, ...`` (``engine.measure.SUMMARY``),
   each with a companion ``<name>_err`` (the statistical error, see
-  ``analysis.statistics``) and the attributes ``units``, ``long_name``,
+  ``timeseries.errors``) and the attributes ``units``, ``long_name``,
   ``block_size`` (samples per block of the error analysis) and
   ``error_reliable`` (1 when the series was long enough for the blocking
   criterion, else 0);

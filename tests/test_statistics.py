@@ -1,4 +1,4 @@
-"""Tests of analysis/statistics.py: blocking and jackknife errors of
+"""Tests of timeseries/errors.py: blocking and jackknife errors of
 correlated series with known answers."""
 import subprocess
 import sys
@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from analysis import statistics as st
+from timeseries import errors as st
 
 
 def ar1(n, phi, rng):
@@ -84,7 +84,30 @@ def test_blocking_levels_shapes():
         st.blocking_levels(np.zeros((3, 3)))
 
 
-def test_analysis_does_not_import_numba():
-    code = ("import sys, analysis.statistics; "
-            "sys.exit(1 if 'numba' in sys.modules else 0)")
-    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+def test_timeseries_imports_neither_numba_nor_engine_nor_analysis():
+    """The engine and the analysis both use the package, so it depends on
+    neither of them (and the analysis side must stay free of numba)."""
+    code = ("import sys, pkgutil, importlib, timeseries; "
+            "[importlib.import_module('timeseries.' + m.name) "
+            " for m in pkgutil.iter_modules(timeseries.__path__)]; "
+            "bad = [m for m in sys.modules "
+            "       if m.split('.')[0] in ('numba', 'engine', 'analysis')]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_engine_source_hash_follows_the_timeseries_package(tmp_path, monkeypatch):
+    """A run's summary (and its stopping rules) come from timeseries/, so an
+    edit there changes the code version of runs and checkpoints (and reruns
+    the workflow's runs, whose param is this hash)."""
+    from engine import checkpoint
+    for relative in ("engine/run.py", "timeseries/errors.py", "analysis/fits.py"):
+        (tmp_path / relative).parent.mkdir(exist_ok=True)
+        (tmp_path / relative).write_text("x = 1\n")
+    monkeypatch.setattr(checkpoint, "_PACKAGE_ROOT", tmp_path)
+    source_hash = checkpoint.source_hash.__wrapped__  # bypass the cache
+    before = source_hash()
+    (tmp_path / "analysis/fits.py").write_text("x = 2\n")
+    assert source_hash() == before
+    (tmp_path / "timeseries/errors.py").write_text("x = 2\n")
+    assert source_hash() != before

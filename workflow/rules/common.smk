@@ -496,7 +496,7 @@ def package_sources(package):
 
 def _engine_source_hash():
     """engine.checkpoint.source_hash(): the SHA-256 of the engine's sources
-    (and analysis/statistics.py, which a run's summary uses), the code
+    (and of timeseries/, the statistics of a run's summary), the code
     version a run file and a checkpoint record. The module is loaded from its
     file alone: importing the engine package would import numba here."""
     import importlib.util
