@@ -10,6 +10,7 @@
     python -m analysis engine-speed BENCH.jsonl --command C --machine M --out SPEED.yaml
     python -m analysis compare --runs R.nc --extrapolations E.nc --phi-j P.nc \
         --scale NAME --csv OUT.csv --md OUT.md [--study STUDY.yaml]
+    python -m analysis accuracy RUN.nc ... [--target NAME=ERR|NAME=PCT%] [--csv OUT.csv]
 
 Each prints a one-line error and exits 2 on bad input.
 """
@@ -186,6 +187,24 @@ def _compare(args):
           f"into {args.csv} and {args.md}")
 
 
+def _accuracy(args):
+    from . import accuracy
+
+    targets = [accuracy.parse_target(text) for text in args.target]
+    table = accuracy.accuracy_table(args.runs, targets)
+    if targets:
+        shown = table[table["observable"].isin([t.name for t in targets])]
+    else:
+        shown = table
+    columns = [c for c in ("run", "kind", "observable", "value", "error", "production_strain",
+                           "c", "c_0.25", "c_0.5", "reliable", "target_error",
+                           "strain_for_target") if c in shown]
+    print(shown[columns].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if args.csv:
+        table.to_csv(args.csv, index=False)
+        print(f"wrote {args.csv}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -245,6 +264,14 @@ def main(argv=None):
                    help="the study's values and tests (default: the packaged "
                         "analysis/study.yaml)")
     p.set_defaults(handler=_compare)
+    p = sub.add_parser("accuracy", help="error per strain c (err ~ c / sqrt(strain)) of "
+                                        "each observable of run files (docs/stopping.md)")
+    p.add_argument("runs", nargs="+", help="run files (netCDF) of python -m engine run")
+    p.add_argument("--target", action="append", default=[],
+                   help="NAME=ERROR (absolute) or NAME=PERCENT%% (relative): print the "
+                        "strain that error needs, for this observable only (repeatable)")
+    p.add_argument("--csv", default=None, help="write the whole table here (CSV)")
+    p.set_defaults(handler=_accuracy)
     args = parser.parse_args(argv)
     try:
         args.handler(args)
