@@ -18,7 +18,7 @@ more only raises it. The truncation is ``d* = argmin MSER(d)``.
 
 **MSER-m** applies the rule to the means of consecutive batches of ``m``
 samples (``m = 5``, MSER-5: Spratt 1998; Franklin & White, Proc. Winter
-Simulation Conf. 2008, 544), which smooths the noise the statistic
+Simulation Conf. 2008), which smooths the noise the statistic
 otherwise chases; the truncation in samples is ``m d*``. Batches start at the
 first sample; the incomplete last batch is left out.
 
