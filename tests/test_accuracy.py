@@ -18,7 +18,7 @@ C_EXACT = math.sqrt((1 + PHI) / (1 - PHI) / (1 - PHI * PHI) * INTERVAL)
 
 
 def synthetic_run(path):
-    x, error = ar1(SAMPLES, PHI, np.random.default_rng(5))
+    x, _ = ar1(SAMPLES, PHI, np.random.default_rng(5))
     strain = 2.0 + INTERVAL * np.arange(1, SAMPLES + 1)
     ds = xr.Dataset({"p_series": ("strain", 3.0 + x),
                      "wbody2_series": (("strain", "body_axis"), np.ones((SAMPLES, 3))),
