@@ -13,8 +13,9 @@ grows with ``B`` and levels off once blocks are longer than the correlation
 time. Its own uncertainty is ``s_B / sqrt(2 (n_B - 1))``.
 
 **Choice of the block length.** ``optimal_block_size`` takes the smallest
-``B`` (from the blocking levels) that satisfies the criterion of Lee, Needs
-& Drummond (Phys. Rev. B 83, 245117 (2011)), ``B^3 > 2 n (s_B / s_1)^4``:
+``B`` (from the blocking levels) that satisfies the criterion of Lee, Conduit,
+Nemec, López Ríos & Drummond (Phys. Rev. E 83, 066706 (2011); the criterion
+pyblock uses), ``B^3 > 2 n (s_B / s_1)^4``:
 ``(s_B/s_1)^2`` is the estimated integrated autocorrelation time in samples,
 and the criterion makes the block long enough that the bias from correlations
 between blocks is smaller than the statistical error of ``s_B``. If no level
