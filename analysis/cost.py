@@ -11,12 +11,15 @@ measured speeds lives in one file, ``workflow/engine_speed.yaml``, written by
 ``python -m analysis engine-speed`` from the benchmark's JSON lines. Spheres
 (``alpha = 1``, closed-form contacts) have their own entry; for a spheroid the
 speed is interpolated linearly in ``alpha`` between the measured aspect ratios
-(clamped at the ends). The speed per particle is taken as independent of
-``N``, ``phi``, ``gammadot``, ``dt`` and the solver tolerance. A run of
-strain ``warmup + production`` at time step ``dt`` takes
+(clamped at the ends). Where the table holds several sizes ``N``, the speed
+per particle changes with ``N`` by a size factor (``EngineSpeed.size_factor``:
+measured ratio to the reference size, interpolated in ``log N``, one for the
+spheres and one for all spheroids); with one size it is independent of ``N``.
+It is taken as independent of ``phi``, ``gammadot``, ``dt`` and the solver
+tolerance. A run of strain ``warmup + production`` at time step ``dt`` takes
 
     steps = (warmup_strain + production_strain) / (gammadot dt)
-    seconds = steps N / speed(alpha, integrator)
+    seconds = steps N / speed(alpha, integrator, N)
 
 (preparation and sampling are not counted: small at the scales of the study).
 
@@ -58,6 +61,8 @@ SERIES = SYSTEMATIC + STATISTICAL
 #: Safety factor and fixed minutes (start-up) of a run's requested runtime.
 RUNTIME_SAFETY = 1.5
 RUNTIME_OVERHEAD_MINUTES = 1
+#: Size of the benchmark when a speed table does not say (``engine bench``'s default).
+REFERENCE_N = 1024
 
 
 class CostError(ValueError):
@@ -71,31 +76,77 @@ class CostError(ValueError):
 @dataclasses.dataclass(frozen=True)
 class EngineSpeed:
     """Measured speeds: ``rows`` of ``(alpha, integrator, particle-steps per
-    second)``; ``source`` says how and where they were measured."""
+    second, N)`` (a row without ``N`` was measured at the ``N`` of
+    ``source["context"]``, else ``REFERENCE_N``); ``source`` says how and where
+    they were measured."""
 
     rows: tuple
     source: dict = dataclasses.field(default_factory=dict)
 
-    def speed(self, alpha, integrator):
-        """Particle-steps per second of a scene (module docstring)."""
-        alpha = float(alpha)
-        rows = [(a, s) for a, i, s in self.rows if i == integrator]
-        if alpha == 1.0:
-            rows = [(a, s) for a, s in rows if a == 1.0]
-        else:
-            rows = sorted((a, s) for a, s in rows if a > 1.0)
-        if not rows:
-            kind = "spheres" if alpha == 1.0 else "spheroids"
+    def __post_init__(self):
+        context_N = int((self.source.get("context") or {}).get("N", REFERENCE_N))
+        object.__setattr__(self, "rows", tuple(
+            (float(r[0]), str(r[1]), float(r[2]), int(r[3]) if len(r) > 3 else context_N)
+            for r in self.rows))
+
+    def speed(self, alpha, integrator, N=None):
+        """Particle-steps per second of a scene (module docstring): the speed
+        interpolated in ``alpha`` at the reference size (the ``N`` measured
+        for most aspect ratios), times the size factor at ``N``."""
+        by_size = self._measured(float(alpha), integrator)
+        reference = self.reference_N(alpha, integrator)
+        base = _interpolate_alpha(float(alpha), by_size[reference])
+        if N is None or len(by_size) == 1:
+            return base
+        return base * self.size_factor(alpha, integrator, N)
+
+    def size_factor(self, alpha, integrator, N):
+        """Speed at ``N`` over the speed at the reference size, for spheres or
+        for spheroids (one factor for every aspect ratio): at each measured
+        ``N`` the mean ratio of its measured speeds to the reference size's
+        at the same ``alpha``, interpolated linearly in ``log N`` between
+        measured sizes and constant beyond them."""
+        by_size = self._measured(float(alpha), integrator)
+        reference = by_size[self.reference_N(alpha, integrator)]
+        sizes = sorted(by_size)
+        factors = [float(np.mean([s / _interpolate_alpha(a, reference)
+                                  for a, s in by_size[n]])) for n in sizes]
+        return float(np.interp(math.log(float(N)), np.log(sizes), factors))
+
+    def reference_N(self, alpha, integrator):
+        """The size at which most aspect ratios were measured (the smaller
+        one on a tie)."""
+        by_size = self._measured(float(alpha), integrator)
+        return max(by_size, key=lambda n: (len(by_size[n]), -n))
+
+    def sizes(self):
+        """The measured ``N``, sorted."""
+        return sorted({n for _, _, _, n in self.rows})
+
+    def _measured(self, alpha, integrator):
+        """``{N: [(alpha, speed), ...]}`` of spheres (``alpha = 1``) or of
+        spheroids, for ``integrator``."""
+        sphere = alpha == 1.0
+        by_size = {}
+        for a, i, s, n in self.rows:
+            if i == integrator and (a == 1.0) == sphere and (sphere or a > 1.0):
+                by_size.setdefault(n, []).append((a, s))
+        if not by_size:
+            kind = "spheres" if sphere else "spheroids"
             raise CostError(f"engine speed: no measured speed for {kind} with the "
                             f"{integrator} integrator")
-        alphas = np.array([a for a, _ in rows])
-        speeds = np.array([s for _, s in rows])
-        return float(np.interp(alpha, alphas, speeds))
+        return {n: sorted(points) for n, points in by_size.items()}
 
     def run_seconds(self, alpha, N, gammadot, dt, integrator, warmup_strain, strain):
         """Expected CPU seconds of one run (module docstring)."""
         return run_steps(gammadot, dt, warmup_strain, strain) * int(N) \
-            / self.speed(alpha, integrator)
+            / self.speed(alpha, integrator, N)
+
+
+def _interpolate_alpha(alpha, points):
+    """Linear interpolation of ``[(alpha, speed), ...]`` in ``alpha``,
+    constant beyond the measured ones."""
+    return float(np.interp(alpha, [a for a, _ in points], [s for _, s in points]))
 
 
 def run_steps(gammadot, dt, warmup_strain, strain):
@@ -119,15 +170,18 @@ def load_speed(path):
     except (OSError, yaml.YAMLError) as error:
         raise CostError(f"engine speed: cannot read {path}: {error}") from None
     try:
+        source = {k: v for k, v in document.items() if k != "speeds"}
+        context_N = int((source.get("context") or {}).get("N", REFERENCE_N))
         rows = tuple((float(r["alpha"]), str(r["integrator"]),
-                      float(r["particle_steps_per_second"]))
+                      float(r["particle_steps_per_second"]), int(r.get("N", context_N)))
                      for r in document["speeds"])
-    except (KeyError, TypeError, ValueError) as error:
+    except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise CostError(f"engine speed: {path} needs a list 'speeds' of alpha, "
-                        f"integrator, particle_steps_per_second ({error})") from None
-    if any(s <= 0 or not math.isfinite(s) for _, _, s in rows):
+                        f"integrator, particle_steps_per_second and N ({error})") from None
+    if any(s <= 0 or not math.isfinite(s) for _, _, s, _ in rows):
         raise CostError(f"engine speed: {path} has a speed that is not > 0")
-    source = {k: v for k, v in document.items() if k != "speeds"}
+    if any(n < 1 for _, _, _, n in rows):
+        raise CostError(f"engine speed: {path} has an N that is not >= 1")
     return EngineSpeed(rows, source)
 
 
@@ -141,17 +195,18 @@ def speed_document(bench_lines, command, machine):
         if not line.startswith("{"):
             continue
         record = json.loads(line)
-        key = (float(record["alpha"]), str(record["integrator"]))
+        key = (float(record["alpha"]), str(record["integrator"]),
+               int(record.get("N", REFERENCE_N)))
         measured.setdefault(key, []).append(float(record["particle_steps_per_second"]))
-        context = {k: record[k] for k in ("N", "phi", "gammadot", "dt", "threads",
+        context = {k: record[k] for k in ("phi", "gammadot", "dt", "threads",
                                           "numba_version") if k in record}
     if not measured:
         raise CostError("engine speed: no benchmark lines (JSON) in the input")
     return {
         "command": command, "machine": machine, "context": context,
-        "speeds": [{"alpha": a, "integrator": i,
+        "speeds": [{"alpha": a, "integrator": i, "N": n,
                     "particle_steps_per_second": float(f"{np.mean(v):.4g}")}
-                   for (a, i), v in sorted(measured.items())],
+                   for (a, i, n), v in sorted(measured.items())],
     }
 
 
@@ -209,8 +264,15 @@ def format_estimate(table, scale, speed, assumptions=()):
     lines.append("")
     lines.append("Runs shared by several targets count once in the total.")
     lines.append("Speeds (particle-steps per second): " + ", ".join(
-        f"alpha {a:g} {i} {s:.3g}" for a, i, s in speed.rows)
+        f"alpha {a:g} {i} N {n} {s:.3g}" for a, i, s, n in speed.rows)
         + (f" (measured: {speed.source.get('machine', '?')})" if speed.source else ""))
+    if len(speed.sizes()) == 1:
+        lines.append(f"Assumption: speed per particle independent of N (measured at N = "
+                     f"{speed.sizes()[0]} only)")
+    else:
+        lines.append("Assumption: speed per particle interpolated in log N between the "
+                     f"measured N = {', '.join(str(n) for n in speed.sizes())} (one size "
+                     "factor for spheres, one for every spheroid), constant beyond them")
     lines.extend(f"Assumption: {text}" for text in assumptions)
     return "\n".join(lines)
 

@@ -34,6 +34,33 @@ def test_speed_spheres_and_spheroids_interpolated_in_alpha():
     assert SPEED.speed(2.0, "verlet") == 2e6
 
 
+def test_speed_depends_on_N_through_measured_size_factors():
+    # spheres: 4e6 at N 1024, 2e6 at 65536; spheroids: 1e6 and 5e5 at 1024
+    # (alpha 1.02, 2.0), only alpha 1.02 at 8192 (9e5) and 65536 (8e5)
+    speed = cost.EngineSpeed(((1.0, "heun", 4e6, 1024), (1.0, "heun", 2e6, 65536),
+                              (1.02, "heun", 1e6, 1024), (2.0, "heun", 5e5, 1024),
+                              (1.02, "heun", 9e5, 8192), (1.02, "heun", 8e5, 65536)))
+    assert speed.reference_N(1.5, "heun") == 1024  # the most aspect ratios
+    assert speed.speed(1.0, "heun", 1024) == 4e6
+    assert speed.speed(1.0, "heun", 65536) == pytest.approx(2e6)
+    assert speed.speed(1.0, "heun", 8192) == pytest.approx(4e6 * 0.75)  # midway in log N
+    assert speed.speed(1.0, "heun", 1 << 20) == pytest.approx(2e6)  # constant beyond
+    assert speed.speed(1.0, "heun", 100) == 4e6
+    # one factor for every spheroid: alpha 2.0 at 65536 slows as 1.02 does
+    assert speed.speed(2.0, "heun", 65536) == pytest.approx(5e5 * 0.8)
+    assert speed.speed(1.51, "heun", 8192) == pytest.approx(7.5e5 * 0.9)  # halfway in alpha
+    assert speed.speed(1.02, "heun") == 1e6  # no N: the reference size
+    assert speed.run_seconds(2.0, 65536, 1e-4, 0.1, "heun", 0.5, 1.0) == pytest.approx(
+        150000 * 65536 / 4e5)
+    assert speed.sizes() == [1024, 8192, 65536]
+
+
+def test_speed_rows_without_N_take_the_context_N():
+    speed = cost.EngineSpeed(((1.0, "heun", 4e6),), {"context": {"N": 2048}})
+    assert speed.rows == ((1.0, "heun", 4e6, 2048),)
+    assert speed.speed(1.0, "heun", 65536) == 4e6  # one size: independent of N
+
+
 def test_speed_missing_integrator_is_refused():
     speed = cost.EngineSpeed(((1.0, "heun", 4e6),))
     with pytest.raises(cost.CostError, match="spheroids with the heun"):
@@ -63,6 +90,7 @@ def test_speed_table_from_bench_lines_round_trips(tmp_path):
     speed = cost.load_speed(path)
     assert speed.speed(1.02, "heun") == pytest.approx(1.5e6)  # mean of repeats
     assert speed.speed(1.02, "verlet") == 4e6
+    assert {r["N"] for r in document["speeds"]} == {1024}
     assert speed.source["machine"] == "test machine"
     with pytest.raises(cost.CostError):
         cost.speed_document(["not json"], "c", "m")
