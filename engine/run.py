@@ -369,35 +369,284 @@ def _lock(out):
 def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, progress,
              log, stop, stop_after_steps, threads, initial_state, resume_from,
              segment_end):
-    session_start = time.perf_counter()
-    session_cpu_start = time.process_time()
-    if not isinstance(scene, Scene):
-        raise TypeError("execute needs a Scene")
-    if not isinstance(spec, RunSpec):
-        raise TypeError("execute needs a RunSpec")
-    if threads is not None:
-        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
-            raise RunError(f"run: threads = {threads} must lie in [1, "
-                           f"{numba.config.NUMBA_NUM_THREADS}] (NUMBA_NUM_THREADS)")
-        numba.set_num_threads(int(threads))
-    log = log or (lambda message: None)
+    """``execute`` once the lock is held: check the request, choose the
+    starting state, run the loop, conclude (module docstring)."""
+    clock = Clock()
     out = Path(out)
-    checkpoint = Path(checkpoint) if checkpoint is not None else default_checkpoint_path(out)
-    schedule = Schedule.of(scene, spec)
-    if max_wall_time is not None and not (max_wall_time > 0):
-        raise RunError(f"run: max_wall_time = {max_wall_time} must be > 0")
-    if segment_end is not None and not 0 <= segment_end < schedule.total_steps:
-        raise RunError(f"run: segment_end = {segment_end} must lie in [0, "
-                       f"{schedule.total_steps}) (the run's steps)")
-    folder = out.parent if str(out.parent) else Path(".")
-    if not folder.is_dir():
-        raise RunError(f"cannot write {out}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise RunError(f"cannot write {out}: folder {folder} is not writable")
-    if out.exists() and not restart:
-        raise RunError(f"{out} already exists: the run is complete (use --restart to "
-                       f"run it again)")
+    log = log or (lambda message: None)
+    schedule = _check_request(scene, spec, out, restart, threads, max_wall_time,
+                              segment_end)
+    identity, init_state = _identity(scene, spec, init_from, initial_state)
+    checkpointer = Checkpointer(
+        Path(checkpoint) if checkpoint is not None else default_checkpoint_path(out),
+        identity, spec.checkpoint_every_seconds, schedule.checkpoint_steps)
+    run = _starting_state(scene, spec, schedule, checkpointer, init_state, restart,
+                          resume_from, log)
+    _remove_stale_temporaries(checkpointer.path, out)
+    sampler = measure.Sampler(scene, spec.measure)
+    clock.end_preparation()
+    stops = StopRequests(stop, max_wall_time, stop_after_steps, segment_end)
+    status, reason = _advance(run, FixedStrain(schedule), sampler, clock, checkpointer,
+                              stops, ProgressReport(progress, scene, schedule))
+    if status == "complete":
+        return _write_run_file(run, scene, spec, clock, checkpointer, out)
+    return _conclude_early(status, reason, run, clock, checkpointer, out, log)
 
+
+def _advance(run, rule, sampler, clock, checkpointer, stops, report):
+    """The run loop: advance in chunks of steps, each ending at the next
+    event or after about ``CHUNK_SECONDS``; take a sample where one is due,
+    report progress, checkpoint when due; until ``rule`` says the production
+    is over (``"complete"``) or a stop is asked for. Returns ``(status,
+    reason)``."""
+    report.start(run)
+    while not rule.production_over(run):
+        stopped = stops.before_chunk(run.step)
+        if stopped is None:
+            target = clock.chunk_end(run.step, run.next_event(stops.first_stop))
+            stopped = stops.out_of_time(clock, target - run.step)
+        if stopped is not None:
+            return stopped
+        clock.advance(run.system, target - run.step)
+        run.step = target
+        start = rule.production_start(run)
+        if start is not None and run.step > start \
+                and (run.step - start) % run.schedule.sample_steps == 0:
+            clock.sample(sampler, run)
+        report.chunk_done(run, clock, warming_up=start is None or run.step <= start)
+        if not rule.production_over(run) and checkpointer.due(run.step, clock):
+            checkpointer.save(run, clock)
+    return "complete", ""
+
+
+class FixedStrain:
+    """When the warm-up and the production are over: after the fixed strains
+    of the schedule (``RunSpec.warmup_strain`` and ``strain``).
+
+    The run loop asks this object, after every chunk of steps (every sample
+    ends a chunk), when production started and whether it is over; it never
+    reads the lengths of the phases itself. This is the seam for stopping by
+    accuracy (issue #17: a warm-up that ends when a steady state is detected,
+    a production that ends when target errors are reached, between a minimum
+    and a maximum strain): such a rule is another object with these two
+    methods, reading ``run.series``.
+    """
+
+    def __init__(self, schedule):
+        self.schedule = schedule
+
+    def production_start(self, run):
+        """The step at which production started, or None during the warm-up."""
+        warmup = self.schedule.warmup_steps
+        return warmup if run.step >= warmup else None
+
+    def production_over(self, run):
+        """Whether the run is done."""
+        return run.step >= self.schedule.total_steps
+
+
+#: Cost counters summed over the sessions of a run (checkpoint ``meta``,
+#: output attributes); ``resumes`` counts the sessions after the first.
+COUNTERS = ("wall_time", "stepping_time", "sampling_time", "preparation_time",
+            "resumes", "cpu_time", "stepping_cpu_time")
+
+
+@dataclasses.dataclass
+class RunState:
+    """Where a run stands: its system, schedule, step, the series sampled so
+    far (``strains``: the strain of each sample) and the cost counters of its
+    earlier sessions. A checkpoint saves exactly this (with the run's
+    ``RunIdentity``) and ``resume`` restores it."""
+
+    system: System
+    schedule: Schedule
+    names: list  # the measured series (``measure.series_names``)
+    start_strain: float  # strain at step 0 of the run
+    step: int = 0
+    series: dict = dataclasses.field(default_factory=dict)
+    strains: list = dataclasses.field(default_factory=list)
+    counters: dict = dataclasses.field(
+        default_factory=lambda: {name: 0 if name == "resumes" else 0.0
+                                 for name in COUNTERS})
+
+    @classmethod
+    def fresh(cls, system, schedule, names):
+        return cls(system, schedule, names, float(system.strain),
+                   series={name: [] for name in names})
+
+    @classmethod
+    def resume(cls, source, scene, schedule, names, identity):
+        """The state saved in the checkpoint ``source``, checked against the
+        run's identity; ``CheckpointError`` (one line) if it cannot be used."""
+        state, saved, meta = ckpt.load(source)
+        ckpt.check(source, meta, identity.scene, identity.spec, identity.init)
+        try:
+            system = System(scene, state)
+            step = int(meta["run_step"])
+            strains = list(np.asarray(saved["strain"], dtype=np.float64))
+            series = {name: list(np.asarray(saved[name], dtype=np.float64))
+                      for name in names}
+            counters = {key: meta["counters"][key] if "cpu_time" not in key
+                        else meta["counters"].get(key, math.nan) for key in COUNTERS}
+        except (KeyError, ValueError, TypeError) as error:
+            raise ckpt.CheckpointError(
+                f"checkpoint {source} is corrupt (content: "
+                f"{' '.join(str(error).split())}); {ckpt.RESTART_HINT}") from None
+        if len(strains) != _samples_done(schedule, step) \
+                or any(len(series[n]) != len(strains) for n in names):
+            raise ckpt.CheckpointError(f"checkpoint {source} is corrupt (series and "
+                                       f"step disagree); {ckpt.RESTART_HINT}")
+        counters["resumes"] += 1
+        start_strain = float(system.strain - step * scene.gammadot * scene.dt)
+        return cls(system, schedule, names, start_strain, step, series, strains,
+                   counters)
+
+    def record(self, values):
+        """Append one sample (``Sampler.sample``) taken at the current step."""
+        for name in self.names:
+            self.series[name].append(values[name])
+        self.strains.append(self.system.strain)
+
+    def stacked(self):
+        """The series so far as arrays, with ``strain`` first."""
+        out = {"strain": np.asarray(self.strains, dtype=np.float64)}
+        for name in self.names:
+            values = self.series[name]
+            if values:
+                out[name] = np.asarray(values, dtype=np.float64)
+            else:
+                out[name] = np.zeros((0,) + tuple(measure.SERIES[name][1]))
+        return out
+
+    def next_event(self, requested_stop):
+        """The next step at which something happens: end of warm-up, a
+        sample, a strain checkpoint, the end, or a requested stop."""
+        schedule, step = self.schedule, self.step
+        events = [schedule.total_steps]
+        if step < schedule.warmup_steps:
+            events.append(schedule.warmup_steps)
+        else:
+            done = step - schedule.warmup_steps
+            events.append(schedule.warmup_steps
+                          + (done // schedule.sample_steps + 1) * schedule.sample_steps)
+        if schedule.checkpoint_steps:
+            events.append((step // schedule.checkpoint_steps + 1)
+                          * schedule.checkpoint_steps)
+        if requested_stop is not None and requested_stop > step:
+            events.append(requested_stop)
+        return min(events)
+
+
+def _samples_done(schedule, step):
+    if step <= schedule.warmup_steps:
+        return 0
+    return (step - schedule.warmup_steps) // schedule.sample_steps
+
+
+class Clock:
+    """The timers of one session and the wall-time guard.
+
+    Measures stepping (wall and CPU), sampling and preparation separately,
+    so that the output's speed and cost attributes count the time steps
+    alone; the longest chunk and checkpoint so far predict whether the next
+    chunk fits in ``max_wall_time``. ``totals`` adds this session to the
+    counters of the earlier ones."""
+
+    def __init__(self):
+        self.session_start = time.perf_counter()
+        self.session_cpu_start = time.process_time()
+        self.preparation_time = 0.0
+        self.stepping_time = 0.0
+        self.stepping_cpu_time = 0.0
+        self.sampling_time = 0.0
+        self.longest_chunk = 0.0
+        self.longest_checkpoint = 0.0
+        self.session_steps = 0
+        self.last_checkpoint = self.session_start
+
+    def end_preparation(self):
+        now = time.perf_counter()
+        self.preparation_time = now - self.session_start
+        self.last_checkpoint = time.perf_counter()
+
+    @property
+    def speed(self):
+        """Steps per second of stepping in this session (None before any)."""
+        return self.session_steps / self.stepping_time if self.stepping_time > 0 \
+            else None
+
+    def chunk_end(self, step, event):
+        """The end of the next chunk: ``event``, or earlier so that the chunk
+        takes about ``CHUNK_SECONDS`` (10 steps while the speed is unknown)."""
+        speed = self.speed
+        if speed is not None:
+            return min(event, step + max(1, int(CHUNK_SECONDS * speed)))
+        return min(event, step + 10)
+
+    def would_pass(self, limit, steps):
+        """Whether ``steps`` more steps and a checkpoint could carry this
+        session past ``limit`` seconds (with ``STOP_SAFETY``)."""
+        elapsed = time.perf_counter() - self.session_start
+        speed = self.speed
+        predicted = steps / speed if speed else 0.0
+        needed = STOP_SAFETY * (max(predicted, self.longest_chunk)
+                                + self.longest_checkpoint) + 0.1
+        return elapsed + needed > limit
+
+    def advance(self, system, steps):
+        """``system.advance_steps(steps)``, timed."""
+        begin = time.perf_counter()
+        begin_cpu = time.process_time()
+        system.advance_steps(steps)
+        chunk_time = time.perf_counter() - begin
+        self.stepping_cpu_time += time.process_time() - begin_cpu
+        self.stepping_time += chunk_time
+        self.longest_chunk = max(self.longest_chunk, chunk_time)
+        self.session_steps += steps
+
+    def sample(self, sampler, run):
+        """Take a sample of ``run.system`` and record it, timed."""
+        begin = time.perf_counter()
+        run.record(sampler.sample(run.system))
+        self.sampling_time += time.perf_counter() - begin
+
+    def since_checkpoint(self):
+        return time.perf_counter() - self.last_checkpoint
+
+    def checkpoint_written(self, begin):
+        self.last_checkpoint = time.perf_counter()
+        self.longest_checkpoint = max(self.longest_checkpoint,
+                                      self.last_checkpoint - begin)
+
+    def totals(self, counters, now):
+        """``counters`` of the earlier sessions plus this one up to ``now``
+        (a ``perf_counter`` reading; CPU time up to this call)."""
+        total = dict(counters)
+        total["preparation_time"] += self.preparation_time
+        total["stepping_time"] += self.stepping_time
+        total["sampling_time"] += self.sampling_time
+        total["wall_time"] += now - self.session_start
+        total["stepping_cpu_time"] += self.stepping_cpu_time
+        total["cpu_time"] += time.process_time() - self.session_cpu_start
+        return total
+
+
+@dataclasses.dataclass(frozen=True)
+class RunIdentity:
+    """What determines a run's result, as its checkpoints record and check
+    it: the scene, the specification and where the initial state came from
+    (``init``; JSON-able dicts), their SHA-256 ``hash``, and the provenance
+    the output carries."""
+
+    scene: dict
+    spec: dict
+    init: dict
+    provenance: dict
+    hash: str
+
+
+def _identity(scene, spec, init_from, initial_state):
+    """``(RunIdentity, initial state dict or None for a fresh start)``."""
     scene_dict = _json_round_trip(scene.as_dict())
     spec_dict = _json_round_trip(spec.identity())
     if init_from is not None and initial_state is not None:
@@ -413,230 +662,214 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         provenance = {"init_from": "", "initial_state_sha256": sha}
     else:
         init_state, init_dict, provenance = None, {"kind": "fresh"}, {"init_from": ""}
-    identity = ckpt.identity_hash({"scene": scene_dict, "spec": spec_dict,
-                                   "init": init_dict})
+    digest = ckpt.identity_hash({"scene": scene_dict, "spec": spec_dict,
+                                 "init": init_dict})
+    return RunIdentity(scene_dict, spec_dict, init_dict, provenance, digest), init_state
 
+
+class Checkpointer:
+    """When and where a run saves its ``RunState``: every ``every_seconds``
+    of wall time and at whole multiples of ``every_steps`` (0: never), to
+    ``path``; the atomic write is ``engine.checkpoint.save``."""
+
+    def __init__(self, path, identity, every_seconds, every_steps):
+        self.path = path
+        self.identity = identity
+        self.every_seconds = every_seconds
+        self.every_steps = every_steps
+
+    def due(self, step, clock):
+        return bool(self.every_steps and step % self.every_steps == 0) \
+            or clock.since_checkpoint() >= self.every_seconds
+
+    def save(self, run, clock, path=None):
+        """Write ``run`` to ``path`` (default: the checkpoint path)."""
+        begin = time.perf_counter()
+        identity = self.identity
+        meta = {"identity": identity.hash, "scene": identity.scene,
+                "spec": identity.spec, "init": identity.init,
+                "provenance": identity.provenance,
+                "code_version": ckpt.code_version(), "source_hash": ckpt.source_hash(),
+                "numba_version": numba.__version__, "run_step": run.step,
+                "counters": clock.totals(run.counters, begin),
+                "written": datetime.datetime.now(datetime.timezone.utc).isoformat()}
+        ckpt.save(path or self.path, run.system.state(), run.stacked(), meta)
+        clock.checkpoint_written(begin)
+
+    def discard(self):
+        if self.path.exists():
+            self.path.unlink()
+
+
+@dataclasses.dataclass(frozen=True)
+class StopRequests:
+    """The reasons to stop before the run is done: the end of a segment, a
+    signal, ``stop_after_steps`` (tests), ``max_wall_time``. Each check
+    returns ``(status, reason)``, or None to go on."""
+
+    stop: _StopFlag
+    max_wall_time: float = None
+    stop_after_steps: int = None
+    segment_end: int = None
+
+    @property
+    def first_stop(self):
+        """The first step at which a stop is asked for (None: none)."""
+        stops = [s for s in (self.stop_after_steps, self.segment_end) if s is not None]
+        return min(stops) if stops else None
+
+    def before_chunk(self, step):
+        if self.segment_end is not None and step >= self.segment_end:
+            return "segment", f"segment end at step {self.segment_end}"
+        if self.stop.signal is not None:
+            return "stopped", f"signal {signal.Signals(self.stop.signal).name}"
+        if self.stop_after_steps is not None and step >= self.stop_after_steps:
+            return "stopped", f"stop_after_steps = {self.stop_after_steps}"
+        return None
+
+    def out_of_time(self, clock, steps):
+        if self.max_wall_time is not None and clock.would_pass(self.max_wall_time, steps):
+            return "stopped", f"max_wall_time = {self.max_wall_time:g} s"
+        return None
+
+
+class ProgressReport:
+    """Calls the ``progress`` callable of ``execute`` (None: reports
+    nothing): once before the first step, then after every chunk."""
+
+    def __init__(self, progress, scene, schedule):
+        self.progress = progress
+        self.scene = scene
+        self.total = schedule.total_steps
+
+    def _strain(self, step):
+        return step * self.scene.gammadot * self.scene.dt
+
+    def start(self, run):
+        if self.progress is not None:
+            self.progress("resume" if run.counters["resumes"] else "start", run.step,
+                          self.total, self._strain(run.step), self._strain(self.total),
+                          math.nan, math.nan)
+
+    def chunk_done(self, run, clock, warming_up):
+        if self.progress is None:
+            return
+        speed = clock.speed
+        left = (self.total - run.step) / speed if speed else math.nan
+        self.progress("warm-up" if warming_up else "production", run.step, self.total,
+                      self._strain(run.step), self._strain(self.total),
+                      self.scene.N * speed if speed else math.nan, left)
+
+
+def _check_request(scene, spec, out, restart, threads, max_wall_time, segment_end):
+    """The schedule of a run that can start as asked, else ``RunError`` (one
+    line); sets the thread count."""
+    if not isinstance(scene, Scene):
+        raise TypeError("execute needs a Scene")
+    if not isinstance(spec, RunSpec):
+        raise TypeError("execute needs a RunSpec")
+    if threads is not None:
+        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
+            raise RunError(f"run: threads = {threads} must lie in [1, "
+                           f"{numba.config.NUMBA_NUM_THREADS}] (NUMBA_NUM_THREADS)")
+        numba.set_num_threads(int(threads))
+    schedule = Schedule.of(scene, spec)
+    if max_wall_time is not None and not (max_wall_time > 0):
+        raise RunError(f"run: max_wall_time = {max_wall_time} must be > 0")
+    if segment_end is not None and not 0 <= segment_end < schedule.total_steps:
+        raise RunError(f"run: segment_end = {segment_end} must lie in [0, "
+                       f"{schedule.total_steps}) (the run's steps)")
+    folder = _folder(out)
+    if not folder.is_dir():
+        raise RunError(f"cannot write {out}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise RunError(f"cannot write {out}: folder {folder} is not writable")
+    if out.exists() and not restart:
+        raise RunError(f"{out} already exists: the run is complete (use --restart to "
+                       f"run it again)")
+    return schedule
+
+
+def _folder(out):
+    return out.parent if str(out.parent) else Path(".")
+
+
+def _starting_state(scene, spec, schedule, checkpointer, init_state, restart, resume_from,
+                    log):
+    """The ``RunState`` this session starts from: the run's own checkpoint
+    (an earlier try), else ``resume_from`` (the previous segment), else the
+    initial state (``restart`` removes the checkpoint first)."""
     names = measure.series_names(scene, spec.measure)
-    series = {name: [] for name in names}
-    strains = []
-    step = 0
-    previous = {"wall_time": 0.0, "stepping_time": 0.0, "sampling_time": 0.0,
-                "preparation_time": 0.0, "resumes": 0, "cpu_time": 0.0,
-                "stepping_cpu_time": 0.0}
-    system = None
-    source = None  # what to resume from: an earlier try's checkpoint, else resume_from
+    source = None
     if not restart:
-        if checkpoint.exists():
-            source = checkpoint
+        if checkpointer.path.exists():
+            source = checkpointer.path
         elif resume_from is not None:
             source = Path(resume_from)
-    if source is not None:
-        state, saved, meta = ckpt.load(source)
-        ckpt.check(source, meta, scene_dict, spec_dict, init_dict)
-        try:
-            system = System(scene, state)
-            step = int(meta["run_step"])
-            strains = list(np.asarray(saved["strain"], dtype=np.float64))
-            for name in names:
-                series[name] = list(np.asarray(saved[name], dtype=np.float64))
-            for key in previous:
-                previous[key] = meta["counters"][key] if "cpu_time" not in key \
-                    else meta["counters"].get(key, math.nan)
-        except (KeyError, ValueError, TypeError) as error:
-            raise ckpt.CheckpointError(
-                f"checkpoint {source} is corrupt (content: "
-                f"{' '.join(str(error).split())}); {ckpt.RESTART_HINT}") from None
-        if len(strains) != _samples_done(schedule, step) \
-                or any(len(series[n]) != len(strains) for n in names):
-            raise ckpt.CheckpointError(f"checkpoint {source} is corrupt (series and "
-                                       f"step disagree); {ckpt.RESTART_HINT}")
-        previous["resumes"] += 1
-        log(f"resuming from {source} at strain {system.strain:.6g} "
-            f"(step {step} of {schedule.total_steps})")
-    else:
-        if restart and checkpoint.exists():
-            checkpoint.unlink()
+    if source is None:
+        if restart:
+            checkpointer.discard()
         system = System(scene, init_state) if init_state is not None \
             else System.create(scene)
-    # temporary files of a writer killed mid-write (their names carry its pid)
+        return RunState.fresh(system, schedule, names)
+    run = RunState.resume(source, scene, schedule, names, checkpointer.identity)
+    log(f"resuming from {source} at strain {run.system.strain:.6g} "
+        f"(step {run.step} of {schedule.total_steps})")
+    return run
+
+
+def _remove_stale_temporaries(checkpoint, out):
+    """Remove the temporary files of a writer killed mid-write (their names
+    carry its pid)."""
     for stale in list(checkpoint.parent.glob(f".{checkpoint.name}.tmp*")) \
-            + list(folder.glob(f".{out.name}.tmp*")):
+            + list(_folder(out).glob(f".{out.name}.tmp*")):
         try:
             stale.unlink()
         except OSError:
             pass
-    start_strain = float(system.strain - step * scene.gammadot * scene.dt)
-    sampler = measure.Sampler(scene, spec.measure)
-    preparation_time = time.perf_counter() - session_start
 
-    counters = dict(previous)
-    counters["preparation_time"] += preparation_time
-    stepping_time = 0.0
-    stepping_cpu_time = 0.0
-    sampling_time = 0.0
-    last_checkpoint = time.perf_counter()
-    longest_chunk = 0.0
-    longest_checkpoint = 0.0
-    speed = None  # steps per second of stepping
-    session_steps = 0
-    status, reason = "complete", ""
 
-    def save_checkpoint(path=checkpoint):
-        nonlocal last_checkpoint, longest_checkpoint
-        begin = time.perf_counter()
-        now_counters = dict(counters)
-        now_counters["stepping_time"] += stepping_time
-        now_counters["sampling_time"] += sampling_time
-        now_counters["wall_time"] += begin - session_start
-        now_counters["stepping_cpu_time"] += stepping_cpu_time
-        now_counters["cpu_time"] += time.process_time() - session_cpu_start
-        meta = {"identity": identity, "scene": scene_dict, "spec": spec_dict,
-                "init": init_dict, "provenance": provenance,
-                "code_version": ckpt.code_version(), "source_hash": ckpt.source_hash(),
-                "numba_version": numba.__version__, "run_step": step,
-                "counters": now_counters,
-                "written": datetime.datetime.now(datetime.timezone.utc).isoformat()}
-        ckpt.save(path, system.state(), _stack(series, strains, names), meta)
-        last_checkpoint = time.perf_counter()
-        longest_checkpoint = max(longest_checkpoint, last_checkpoint - begin)
-
-    if progress is not None:
-        progress("resume" if previous["resumes"] else "start", step,
-                 schedule.total_steps, step * scene.gammadot * scene.dt,
-                 schedule.total_steps * scene.gammadot * scene.dt, math.nan, math.nan)
-    stops = [s for s in (stop_after_steps, segment_end) if s is not None]
-    first_stop = min(stops) if stops else None
-    while step < schedule.total_steps:
-        if segment_end is not None and step >= segment_end:
-            status, reason = "segment", f"segment end at step {segment_end}"
-            break
-        if stop.signal is not None:
-            status = "stopped"
-            reason = f"signal {signal.Signals(stop.signal).name}"
-            break
-        if stop_after_steps is not None and step >= stop_after_steps:
-            status, reason = "stopped", f"stop_after_steps = {stop_after_steps}"
-            break
-        target = _next_event(schedule, step, first_stop)
-        if speed is not None:
-            target = min(target, step + max(1, int(CHUNK_SECONDS * speed)))
-        else:
-            target = min(target, step + 10)
-        if max_wall_time is not None:
-            elapsed = time.perf_counter() - session_start
-            predicted = (target - step) / speed if speed else 0.0
-            needed = STOP_SAFETY * (max(predicted, longest_chunk)
-                                    + longest_checkpoint) + 0.1
-            if elapsed + needed > max_wall_time:
-                status = "stopped"
-                reason = f"max_wall_time = {max_wall_time:g} s"
-                break
-        begin = time.perf_counter()
-        begin_cpu = time.process_time()
-        system.advance_steps(target - step)
-        chunk_time = time.perf_counter() - begin
-        stepping_cpu_time += time.process_time() - begin_cpu
-        stepping_time += chunk_time
-        longest_chunk = max(longest_chunk, chunk_time)
-        session_steps += target - step
-        speed = session_steps / stepping_time if stepping_time > 0 else None
-        step = target
-        if step > schedule.warmup_steps \
-                and (step - schedule.warmup_steps) % schedule.sample_steps == 0:
-            begin = time.perf_counter()
-            values = sampler.sample(system)
-            for name in names:
-                series[name].append(values[name])
-            strains.append(system.strain)
-            sampling_time += time.perf_counter() - begin
-        if progress is not None:
-            left = (schedule.total_steps - step) / speed if speed else math.nan
-            progress("warm-up" if step <= schedule.warmup_steps else "production",
-                     step, schedule.total_steps,
-                     step * scene.gammadot * scene.dt,
-                     schedule.total_steps * scene.gammadot * scene.dt,
-                     scene.N * speed if speed else math.nan, left)
-        if step < schedule.total_steps and (
-                (schedule.checkpoint_steps and step % schedule.checkpoint_steps == 0)
-                or time.perf_counter() - last_checkpoint
-                >= spec.checkpoint_every_seconds):
-            save_checkpoint()
-
-    if status == "stopped":
-        save_checkpoint()
+def _conclude_early(status, reason, run, clock, checkpointer, out, log):
+    """Save the state of a run that stops before its end: a segment's to
+    ``out`` (and the working checkpoint goes), a stopped run's to its
+    checkpoint."""
+    where = f"at strain {run.system.strain:.6g}, step {run.step} of " \
+            f"{run.schedule.total_steps}"
     if status == "segment":
-        save_checkpoint(out)
-        if checkpoint.exists():
-            checkpoint.unlink()
-    counters["stepping_time"] += stepping_time
-    counters["stepping_cpu_time"] += stepping_cpu_time
-    counters["sampling_time"] += sampling_time
-    stacked = _stack(series, strains, names)
-    strain_array = stacked.pop("strain")
-    if status == "segment":
-        log(f"segment done at strain {system.strain:.6g}, step {step} of "
-            f"{schedule.total_steps}: state written to {out} (continue with "
+        checkpointer.save(run, clock, path=out)
+        checkpointer.discard()
+        log(f"segment done {where}: state written to {out} (continue with "
             f"--resume-from {out})")
-        return Outcome("segment", out, checkpoint, system, stacked, strain_array, {}, {},
-                       reason)
-    if status == "stopped":
-        log(f"stopped ({reason}) at strain {system.strain:.6g}, step {step} of "
-            f"{schedule.total_steps}; checkpoint {checkpoint}: run again to resume")
-        return Outcome("stopped", out, checkpoint, system, stacked, strain_array, {}, {},
-                       reason)
+    else:
+        checkpointer.save(run, clock)
+        log(f"stopped ({reason}) {where}; checkpoint {checkpointer.path}: run again "
+            f"to resume")
+    series = run.stacked()
+    strain = series.pop("strain")
+    return Outcome(status, out, checkpointer.path, run.system, series, strain, {}, {},
+                   reason)
 
-    summary = measure.summarise(stacked, scene, spec.measure)
-    counters["wall_time"] += time.perf_counter() - session_start
-    counters["cpu_time"] += time.process_time() - session_cpu_start
+
+def _write_run_file(run, scene, spec, clock, checkpointer, out):
+    """Summarise a complete run, write its run file, remove the checkpoint."""
+    series = run.stacked()
+    strain = series.pop("strain")
+    summary = measure.summarise(series, scene, spec.measure)
+    counters = clock.totals(run.counters, time.perf_counter())
     loop_time = counters["stepping_time"] + counters["sampling_time"]
-    attrs = _attributes(scene, spec, schedule, counters, provenance, start_strain,
-                        system.strain, loop_time)
+    attrs = _attributes(scene, spec, run.schedule, counters,
+                        checkpointer.identity.provenance, run.start_strain,
+                        run.system.strain, loop_time)
     summary_meta = {name: measure.SUMMARY[name][1:] for name in summary}
-    series_meta = {name: measure.SERIES[name][2:4] for name in names}
+    series_meta = {name: measure.SERIES[name][2:4] for name in run.names}
+    system = run.system
     final = {"pos": system.pos, "vel": system.vel, "omega": system.omega,
              "quat": system.quat, "offset": system.offset, "strain": system.strain}
-    dataset = output.build_dataset(summary, summary_meta, stacked, series_meta,
-                                   strain_array, final, attrs)
-    output.write_dataset(out, dataset)
-    if checkpoint.exists():
-        checkpoint.unlink()
-    return Outcome("complete", out, checkpoint, system, stacked, strain_array, summary,
+    output.write_dataset(out, output.build_dataset(summary, summary_meta, series,
+                                                   series_meta, strain, final, attrs))
+    checkpointer.discard()
+    return Outcome("complete", out, checkpointer.path, system, series, strain, summary,
                    attrs)
-
-
-def _samples_done(schedule, step):
-    if step <= schedule.warmup_steps:
-        return 0
-    return (step - schedule.warmup_steps) // schedule.sample_steps
-
-
-def _next_event(schedule, step, stop_after_steps):
-    """The next step at which something happens: end of warm-up, a sample, a
-    strain checkpoint, the end, or a requested stop."""
-    events = [schedule.total_steps]
-    if step < schedule.warmup_steps:
-        events.append(schedule.warmup_steps)
-    else:
-        done = step - schedule.warmup_steps
-        events.append(schedule.warmup_steps
-                      + (done // schedule.sample_steps + 1) * schedule.sample_steps)
-    if schedule.checkpoint_steps:
-        events.append((step // schedule.checkpoint_steps + 1) * schedule.checkpoint_steps)
-    if stop_after_steps is not None and stop_after_steps > step:
-        events.append(stop_after_steps)
-    return min(events)
-
-
-def _stack(series, strains, names):
-    out = {"strain": np.asarray(strains, dtype=np.float64)}
-    for name in names:
-        values = series[name]
-        if values:
-            out[name] = np.asarray(values, dtype=np.float64)
-        else:
-            shape = measure.SERIES[name][1]
-            out[name] = np.zeros((0,) + tuple(shape))
-    return out
 
 
 def _attributes(scene, spec, schedule, counters, provenance, start_strain, end_strain,
