@@ -68,14 +68,16 @@ def random_state(scene):
     return state
 
 
-def relax(scene, state, max_iterations=4000, force_tolerance=1e-9):
+def relax(scene, state, system_type, max_iterations=4000, force_tolerance=1e-9):
     """FIRE minimisation of the elastic energy at fixed box, in place on
     ``state['pos']`` and ``state['quat']``. Returns ``(iterations,
-    energy_per_particle, max_force)``."""
-    from .system import System
+    energy_per_particle, max_force)``.
 
+    ``system_type`` evaluates the forces: ``engine.system.System``, passed
+    in by the caller (``System.create`` passes itself) so that this module,
+    which ``System`` uses, does not import it back."""
     static_scene = scene.replace(gammadot=0.0, k_d=0.0, integrator="heun")
-    system = System(static_scene, state)
+    system = system_type(static_scene, state)
     spheroid = not scene.is_sphere
     velocity = np.zeros_like(system.pos)
     spin = np.zeros_like(system.pos)
@@ -145,11 +147,15 @@ def _turn(quat, rotation_vectors):
     quat /= np.linalg.norm(quat, axis=1)[:, None]
 
 
-def initial_state(scene, relax_overlaps=True, **relax_options):
-    """Random start, relaxed, with the affine velocity profile."""
+def initial_state(scene, system_type=None, relax_overlaps=True, **relax_options):
+    """Random start, relaxed (by ``relax`` with ``system_type``, which it
+    then needs), with the affine velocity profile."""
+    if relax_overlaps and system_type is None:
+        raise TypeError("initial_state: relaxing the overlaps needs system_type "
+                        "(engine.system.System)")
     state = random_state(scene)
     if relax_overlaps:
-        relax(scene, state, **relax_options)
+        relax(scene, state, system_type, **relax_options)
     state["vel"] = np.zeros((scene.N, 3))
     state["vel"][:, 0] = scene.gammadot * state["pos"][:, 1]
     state["omega"] = np.zeros((scene.N, 3))

@@ -113,7 +113,7 @@ class System:
         """A reproducible random start at the scene's density (see
         ``engine.prepare``), with the affine velocity profile."""
         from .prepare import initial_state
-        return cls(scene, initial_state(scene, relax_overlaps=relax))
+        return cls(scene, initial_state(scene, cls, relax_overlaps=relax))
 
     # -- time --------------------------------------------------------------------
     @property

@@ -424,7 +424,7 @@ def strain_1e4_starts():
             scene = Scene(N=256, alpha=alpha, phi=0.75, gammadot=1e-2, seed=3)
             state = random_state(scene)
             state["offset"] = 0.9 * scene.box_length
-            relax(scene, state)          # at that offset: no jump at the boundary
+            relax(scene, state, System)  # at that offset: no jump at the boundary
             state["vel"] = np.zeros((scene.N, 3))
             state["vel"][:, 0] = scene.gammadot * state["pos"][:, 1]
             state["omega"] = np.zeros((scene.N, 3))

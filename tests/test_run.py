@@ -295,3 +295,41 @@ def test_two_processes_never_run_the_same_output(tmp_path):
         held.close()
     assert run.execute(SPHERE, SHORT, out, initial_state=_start(SPHERE)).status == \
         "complete"
+
+
+def test_fixed_strain_rule_follows_the_schedule():
+    """The run loop's warm-up/production decision (``run.FixedStrain``, the
+    seam for accuracy-driven stopping) reproduces the schedule: production
+    starts at the end of the warm-up, and the run is over after its
+    samples."""
+    schedule = run.Schedule.of(SPHERE, SHORT)
+    rule = run.FixedStrain(schedule)
+    assert schedule.warmup_steps == 100 and schedule.total_steps == 300
+
+    class At:
+        def __init__(self, step):
+            self.step = step
+
+    assert rule.production_start(At(0)) is None
+    assert rule.production_start(At(99)) is None
+    assert rule.production_start(At(100)) == 100 == rule.production_start(At(250))
+    assert not rule.production_over(At(299)) and rule.production_over(At(300))
+
+
+def test_prepare_does_not_import_system():
+    """engine/prepare.py and engine/system.py do not import each other:
+    ``System.create`` passes itself to the relaxation, and relaxing without
+    it is refused."""
+    import ast
+    from pathlib import Path
+
+    source = Path(__file__).resolve().parent.parent / "engine" / "prepare.py"
+    modules = set()
+    for node in ast.walk(ast.parse(source.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            modules.add(node.module)
+        elif isinstance(node, ast.Import):
+            modules.update(alias.name for alias in node.names)
+    assert modules and not {"system", "engine.system", "engine"} & modules, modules
+    with pytest.raises(TypeError, match="system_type"):
+        initial_state(SPHERE)
