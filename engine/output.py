@@ -1,7 +1,7 @@
 """The run file: one netCDF file per completed run, through xarray.
 
-Layout (``write_run`` builds it, ``read_run`` and ``read_final_state`` read
-it back):
+Layout (``build_dataset`` builds it, ``write_dataset`` writes it,
+``read_run`` and ``read_final_state`` read it back):
 
 * summary variables (scalars) ``p, sigma, eta, ...`` (``engine.measure.SUMMARY``),
   each with a companion ``<name>_err`` (the statistical error, see

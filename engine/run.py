@@ -64,6 +64,14 @@ all threads and sessions) and ``stepping_cpu_time`` (CPU seconds spent
 stepping: the cost of the time steps alone, without preparation and
 sampling), ``start_strain``, ``end_strain``, ``resumed`` and ``resumes``.
 
+The driver is made of parts (docs/run-driver.md): ``RunState`` (the system,
+schedule, step, series and counters: what a checkpoint holds), ``Clock``
+(the timers and the wall-time guard), ``Checkpointer`` (when and where to
+save), ``StopRequests`` (segment end, signal, wall time), ``ProgressReport``
+and ``FixedStrain``, the rule that says when production starts and when it
+is over (the place for accuracy-driven stopping); samples are taken by
+``measure.Sampler``. ``_advance`` is the loop over them.
+
 Tests: ``tests/test_run.py`` (output contents and round trip, split run
 equals continuous run bit for bit, refused checkpoints, power balance) and
 ``tests/test_cli_run.py`` (command line, SIGKILL and resume).
@@ -352,12 +360,12 @@ def _lock(out):
     import fcntl
 
     if not out.parent.is_dir():
-        return None  # reported by _execute
+        return None  # reported by _check_request
     path = out.with_name(f".{out.name}.lock")
     try:
         handle = open(path, "a")
     except OSError:
-        return None  # unwritable folder: reported by _execute
+        return None  # unwritable folder: reported by _check_request
     try:
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -471,6 +479,7 @@ class RunState:
 
     @classmethod
     def fresh(cls, system, schedule, names):
+        """A run at its step 0, nothing sampled yet."""
         return cls(system, schedule, names, float(system.strain),
                    series={name: [] for name in names})
 
@@ -565,8 +574,9 @@ class Clock:
         self.last_checkpoint = self.session_start
 
     def end_preparation(self):
-        now = time.perf_counter()
-        self.preparation_time = now - self.session_start
+        """The session's preparation (checks, starting state) is over; the
+        checkpoint interval counts from here."""
+        self.preparation_time = time.perf_counter() - self.session_start
         self.last_checkpoint = time.perf_counter()
 
     @property
@@ -611,9 +621,11 @@ class Clock:
         self.sampling_time += time.perf_counter() - begin
 
     def since_checkpoint(self):
+        """Seconds since the last checkpoint (or the end of preparation)."""
         return time.perf_counter() - self.last_checkpoint
 
     def checkpoint_written(self, begin):
+        """A checkpoint begun at ``begin`` (``perf_counter``) is written."""
         self.last_checkpoint = time.perf_counter()
         self.longest_checkpoint = max(self.longest_checkpoint,
                                       self.last_checkpoint - begin)
@@ -679,6 +691,7 @@ class Checkpointer:
         self.every_steps = every_steps
 
     def due(self, step, clock):
+        """Whether a checkpoint is due after ``step``."""
         return bool(self.every_steps and step % self.every_steps == 0) \
             or clock.since_checkpoint() >= self.every_seconds
 
@@ -697,6 +710,7 @@ class Checkpointer:
         clock.checkpoint_written(begin)
 
     def discard(self):
+        """Remove the checkpoint (the run is complete, or was a segment)."""
         if self.path.exists():
             self.path.unlink()
 
@@ -719,6 +733,7 @@ class StopRequests:
         return min(stops) if stops else None
 
     def before_chunk(self, step):
+        """A stop asked for at ``step``: segment end, signal, test stop."""
         if self.segment_end is not None and step >= self.segment_end:
             return "segment", f"segment end at step {self.segment_end}"
         if self.stop.signal is not None:
@@ -728,6 +743,7 @@ class StopRequests:
         return None
 
     def out_of_time(self, clock, steps):
+        """A stop because the next ``steps`` could pass ``max_wall_time``."""
         if self.max_wall_time is not None and clock.would_pass(self.max_wall_time, steps):
             return "stopped", f"max_wall_time = {self.max_wall_time:g} s"
         return None
