@@ -18,12 +18,6 @@ import sys
 
 from . import aggregate as aggregation
 
-#: Quantities the figures extrapolate to gammadot -> 0 (docs/figures.md, figs 3c, 6, 11).
-#: gRT for the study's -gRT0 (analysis/study.yaml, S7).
-EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
-                "gRT")
-
-
 def _aggregate(args):
     ds = aggregation.aggregate(args.runs)
     aggregation.write(ds, args.out)
@@ -31,7 +25,7 @@ def _aggregate(args):
 
 
 def _extrapolate(args):
-    from .fits import fit_dataset
+    from .fits import EXTRAPOLATED, fit_dataset
 
     ds = aggregation.open_dataset(args.runs, "extrapolate: runs file")
     missing = [key for key in aggregation.SCENE_COORDINATES if key not in ds.variables]

@@ -55,6 +55,12 @@ N_B_GRID = 80
 
 PARAMS = ("Q0", "a", "b")
 
+#: The quantities ``python -m analysis extrapolate`` fits (where the runs have
+#: them): those the figures show at gammadot -> 0 (docs/figures.md, figs 3c, 6,
+#: 11) and gRT for the study's -gRT0 (analysis/study.yaml, S7).
+EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
+                "gRT")
+
 
 def power_law(gammadot, Q0, a, b):
     """``Q0 + a * gammadot**b`` (the fitted curve), elementwise."""

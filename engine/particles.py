@@ -28,8 +28,7 @@ class Particles:
     def of(cls, scene):
         n = scene.N
         diameter = np.where(np.arange(n) % 2 == 0, 1.0, SIZE_RATIO)
-        a = 0.5 * diameter * scene.alpha ** (2.0 / 3.0)
-        b = 0.5 * diameter * scene.alpha ** (-1.0 / 3.0)
+        a, b = scene.semi_axes(diameter)
         mass = diameter ** 3
         return cls(diameter=diameter, semi_major=a, semi_minor=b, mass=mass,
                    inertia_axial=0.4 * mass * b * b,

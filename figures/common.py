@@ -32,12 +32,13 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from . import spec  # noqa: E402
+
 COLUMN_WIDTH = 3.4  # inches, one column of a two-column paper
 PAGE_WIDTH = 7.0
 RATE_CMAP = "viridis"
 MARKERS = ["o", "s", "^", "v", "D", "<", ">", "p", "h", "*", "X", "P"]
 SPHERE_MARKERSIZE = 7  # "big open circles" where spheres are the reference
-SPHERES_RATE = 1e-5  # the spheres' reference rate of docs/figures.md, figs 4 and 10
 
 LABELS = {
     "gammadot": r"$\dot\gamma$",
@@ -58,7 +59,8 @@ LABELS = {
     "phi_J": r"$\phi_J$",
 }
 
-#: Labels of the values extrapolated to gammadot -> 0 (docs/figures.md, figs 3c, 6).
+#: Labels of values extrapolated to gammadot -> 0 (docs/figures.md, figs 3c, 6),
+#: by quantity; which quantities are extrapolated is analysis.fits.EXTRAPOLATED.
 LABELS_0 = {
     "W": r"$W_0$",
     "v_over_w": r"$[v/\omega]_0$",
@@ -295,13 +297,14 @@ def study_mark(ax, y, x=None, label="study", color=STUDY_COLOR):
 
 
 def plot_spheres_reference(ax, data, name, phi_min):
-    """The spheres at one rate (SPHERES_RATE or the nearest run) as big open
-    black circles against phi >= phi_min; returns whether anything was drawn."""
+    """The spheres at their reference rate (spec.SPHERES_REFERENCE_RATE or
+    the nearest run) as big open black circles against phi >= phi_min;
+    returns whether anything was drawn."""
     rates = data.rates
     if not rates.size:
         return False
-    reference = rates[np.argmin(np.abs(np.log(rates / SPHERES_RATE)))]
-    spheres = data.select(alpha=1.0, gammadot=reference).sortby("phi")
+    reference = spec.nearest_rate(rates, spec.SPHERES_REFERENCE_RATE)
+    spheres = data.select(alpha=spec.SPHERE_ALPHA, gammadot=reference).sortby("phi")
     spheres = spheres.isel(run=np.flatnonzero(spheres["phi"].values >= phi_min - 1e-12))
     if not has(spheres, name):
         return False

@@ -1,18 +1,20 @@
-"""Fig. 10: gRT against phi >= 0.50: spheres at one rate (big open circles,
-gammadot = 1e-5 or the nearest run) and alpha = 1.02 at several rates, dashed
-line at phi_J(1.02); the study's gRT0(1.02) = -0.045 at gammadot -> 0 (S7) as
-a star at phi_J(1.02), where it was measured."""
+"""Fig. 10: gRT against phi from the figure's density floor up (spec.PHI_MIN):
+spheres at their reference rate (big open circles, spec.SPHERES_REFERENCE_RATE
+or the nearest run) and alpha = 1.02 at several rates, dashed line at
+phi_J(1.02); the study's gRT0(1.02) = -0.045 at gammadot -> 0 (S7) as a star
+at phi_J(1.02), where it was measured."""
+from . import spec
 from .common import LABELS, legend, no_data, panels, phi_J_line, plot_against_phi, \
     plot_spheres_reference, study_last, study_mark, study_value
 
-PHI_MIN = 0.50
 
 
 def draw(data):
+    phi_min = spec.PHI_MIN["fig10"]
     fig, (ax,) = panels(1, width=3.4)
-    drawn = plot_against_phi(ax, data, "gRT", 1.02, data.rates, phi_min=PHI_MIN, ls="-",
+    drawn = plot_against_phi(ax, data, "gRT", 1.02, data.rates, phi_min=phi_min, ls="-",
                              lw=0.8)
-    drawn |= plot_spheres_reference(ax, data, "gRT", PHI_MIN)
+    drawn |= plot_spheres_reference(ax, data, "gRT", phi_min)
     ax.set_xlabel(LABELS["phi"])
     ax.set_ylabel(LABELS["gRT"])
     if drawn:

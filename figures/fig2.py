@@ -3,10 +3,11 @@ phi/phi_J(alpha) (b), for alpha = 1.00 (open circles) and 1.02 (filled
 squares) at three shear rates spanning the range; dashed lines at phi_J (a)
 and at phi/phi_J = 1 (b); one key below the panels: colour = rate, marker =
 alpha."""
+from . import spec
 from .common import (LABELS, alpha_style, errorbar, has, key_handles, no_data, panels,
                      phi_J_line, rate_color)
 
-ALPHAS = (1.0, 1.02)
+ALPHAS = spec.SWEPT_ALPHAS
 
 
 def draw(data):

@@ -1,8 +1,9 @@
 """Fig. 8: v/gammadot (a) and w/gammadot (b) against gammadot (log-log) for
 spheres at phi_J(1.00) and alpha = 1.02 at phi_J(1.02)."""
+from . import spec
 from .common import LABELS, alpha_label, legend, no_data, panels, rate_curves
 
-ALPHAS = (1.0, 1.02)
+ALPHAS = spec.SWEPT_ALPHAS
 
 
 def draw(data):

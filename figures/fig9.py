@@ -1,9 +1,10 @@
 """Fig. 9: vC/gammadot against gammadot (log-log) for spheres and
 alpha = 1.02 at their respective phi_J (a) and at phi = 0.648 for both (b)."""
+from . import spec
 from .common import LABELS, alpha_label, legend, no_data, panels, rate_curves
 
-ALPHAS = (1.0, 1.02)
-PHI_B = 0.648
+ALPHAS = spec.SWEPT_ALPHAS
+PHI_B = spec.FIG9_COMMON_PHI
 
 
 def draw(data):

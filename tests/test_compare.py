@@ -11,9 +11,9 @@ import xarray as xr
 import yaml
 
 from analysis import compare, study
-from analysis.__main__ import EXTRAPOLATED, main as analysis_main
+from analysis.__main__ import main as analysis_main
 from analysis.aggregate import to_grid
-from analysis.fits import fit_dataset
+from analysis.fits import EXTRAPOLATED, fit_dataset
 
 ALPHAS = (1.0, 1.02, 1.1, 1.2, 1.3, 1.5, 2.0, 2.5)
 RATES = (1e-7, 1e-6, 1e-5, 1e-4)

@@ -17,6 +17,7 @@ import xarray as xr
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from analysis.fits import EXTRAPOLATED  # noqa: E402
 from analysis.study import load as load_study  # noqa: E402
 from figures.common import NO_DATA, FigureData, load  # noqa: E402
 
@@ -28,7 +29,6 @@ PHIS = (0.50, 0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66, 0.70)
 RATES = (1e-7, 1e-6, 1e-5, 1e-4)
 N_SMALL, N_LARGE = 256, 1024
 B = 0.5  # the exponent of every synthetic Q = Q0 + a gammadot^b
-EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p")
 
 
 def q0(name, alpha, phi):

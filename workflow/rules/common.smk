@@ -45,21 +45,23 @@ def _check_config(config):
 _check_config(config)
 validate(config, CONFIG_SCHEMA)   # also fills in the schema's defaults
 
-# The cost model is pure Python in analysis/ (no numba): importable from the
-# repository even where Snakemake's interpreter did not install the package.
+# The cost model (analysis/, no numba) and the figures' design facts
+# (figures/spec.py, no matplotlib): importable from the repository even where
+# Snakemake's interpreter did not install the package.
 sys.path.insert(0, workflow.basedir)
 from analysis import cost as cost_model  # noqa: E402
+from figures import spec as figure_spec  # noqa: E402
 
 SCALE = config["scale"]
 if SCALE not in config["scales"]:
     _config_error(f"scale '{SCALE}' is not one of {sorted(config['scales'])}")
 S = config["scales"][SCALE]
-for needed in (1.0, 1.02):
+for needed in figure_spec.SWEPT_ALPHAS:
     if needed not in S["alphas"]:
         _config_error(f"scales.{SCALE}.alphas must contain {needed}")
 
 #: The full shear-rate ladder: every run at phi_J(alpha) (the gammadot -> 0 fits)
-#: and at phi = 0.648 (fig 9b) has all of it.
+#: and at fig 9b's common density has all of it.
 RATES = sorted(S["gammadots"])
 #: The rates of the panels drawn against phi (the density sweeps of alpha
 #: 1.00 and 1.02, with and without the cap): a subset of the ladder.
@@ -69,7 +71,7 @@ SWEEP_RATES = sorted(S.get("sweep_gammadots", RATES))
 #: phi_J).
 SCAN_RATES = sorted(S.get("scan_gammadots", RATES))
 #: The swept aspect ratios (fig 2, 3, 4, 7, 9b, 10).
-SWEPT_ALPHAS = (1.0, 1.02)
+SWEPT_ALPHAS = figure_spec.SWEPT_ALPHAS
 
 
 def _check_rates():
@@ -106,8 +108,7 @@ def _uses_conda():
 PYTHON = "python" if _uses_conda() else sys.executable
 RUN_PATH = ("results/{scale}/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/"
             "mu~{mu}/N~{N}.nc")
-FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10",
-           "fig11"]
+FIGURES = list(figure_spec.FIGURES)
 
 
 wildcard_constraints:
@@ -144,7 +145,7 @@ def run_path(alpha, phi, gammadot, mu=math.inf, N=None):
 
 def nearest_rate(target):
     """The sweep rate nearest ``target`` on a log scale."""
-    return min(SWEEP_RATES, key=lambda g: abs(math.log(g / target)))
+    return figure_spec.nearest_rate(SWEEP_RATES, target)
 
 
 def spanning_rates():
@@ -208,7 +209,7 @@ def scanned_alphas():
 def scene_rates(alpha, phi, mu, N, gammadot):
     """The shear rates run at one scene, decided from the configuration alone
     (no phi_J determination needed): the ladder at phi_J(alpha), at phi =
-    0.648 and for the large-N runs; the sweep rates on the density sweeps;
+    FIG9_COMMON_PHI and for the large-N runs; the sweep rates on the density sweeps;
     the scan rates on the phi_J scans and the spheres' reference densities.
     A rate of the ladder that no role asks for marks a ladder run (the run
     at a determined phi_J that falls on a scan density)."""
@@ -227,7 +228,7 @@ def scene_rates(alpha, phi, mu, N, gammadot):
         configured = configured_phi_J(alpha)
         if configured is not None and near(phi, round(configured, 3)):
             rates |= set(RATES)
-        if any(near(alpha, a) for a in SWEPT_ALPHAS) and near(phi, 0.648):
+        if any(near(alpha, a) for a in SWEPT_ALPHAS) and near(phi, figure_spec.FIG9_COMMON_PHI):
             rates |= set(RATES)
         if near(alpha, 1.0) and scanned_alphas() \
                 and any(near(phi, p) for p in sphere_reference_phis()):
@@ -244,34 +245,34 @@ def runs_for(figure, phi_J=phi_J_of):
     """Run files a figure needs (docs/figures.md), within this scale's grid.
     ``phi_J``: the function giving phi_J(alpha) on the run grid (the estimate
     passes one that needs no simulation)."""
-    a_sphere, a_ellipsoid = 1.0, 1.02
+    a_sphere, a_ellipsoid = figure_spec.SPHERE_ALPHA, figure_spec.ELLIPSOID_ALPHA
     by_phi = lambda alphas, phis, rates, mu=math.inf: [
         run_path(a, p, g, mu) for a in alphas for p in phis for g in rates]
     sweep = SWEEP_RATES
     at_phi_J = lambda alphas, N=None: [
         run_path(a, phi_J(a), g, N=N) for a in alphas for g in RATES]
-    reference = nearest_rate(1e-5)
+    reference = nearest_rate(figure_spec.SPHERES_REFERENCE_RATE)
     if figure == "fig2":
         return by_phi([a_sphere, a_ellipsoid], S["phis"], spanning_rates())
     if figure == "fig3":
         return (by_phi([a_sphere, a_ellipsoid], S["phis"], sweep)
                 + at_phi_J([a_ellipsoid]))
     if figure == "fig4":
-        dense = [p for p in S["phis"] if p >= 0.60]
+        dense = figure_spec.densities_from("fig4", S["phis"])
         return by_phi([a_sphere], dense, [reference]) + by_phi([a_ellipsoid], dense, sweep)
     if figure in ("fig5", "fig6"):
         return at_phi_J(S["alphas"])
     if figure == "fig7":
-        dense = [p for p in S["phis"] if p >= 0.58]
+        dense = figure_spec.densities_from("fig7", S["phis"])
         return (by_phi([a_ellipsoid], dense, sweep)
                 + by_phi([a_ellipsoid], dense, sweep, S["mu_capped"]))
     if figure == "fig8":
         return at_phi_J([a_sphere, a_ellipsoid])
     if figure == "fig9":
         return at_phi_J([a_sphere, a_ellipsoid]) + by_phi([a_sphere, a_ellipsoid],
-                                                          [0.648], RATES)
+                                                          [figure_spec.FIG9_COMMON_PHI], RATES)
     if figure == "fig10":
-        loose = [p for p in S["phis"] if p >= 0.50]
+        loose = figure_spec.densities_from("fig10", S["phis"])
         return by_phi([a_sphere], loose, [reference]) + by_phi([a_ellipsoid], loose, sweep)
     if figure == "fig11":
         return at_phi_J(S["alphas"]) + at_phi_J(S["alphas_wz"], N=S["N_large"])
@@ -292,7 +293,7 @@ def phi_J_inputs(figure):
     """The phi_J files a figure's dataset records (all alphas it shows)."""
     alphas = {"fig5": S["alphas"], "fig6": S["alphas"],
               "fig11": sorted(set(S["alphas"]) | set(S["alphas_wz"]))}.get(
-        figure, [1.0, 1.02])
+        figure, SWEPT_ALPHAS)
     return [phi_J_path(a) for a in alphas]
 
 
@@ -353,6 +354,12 @@ def segments_for(seconds):
 
 def segment_count(wildcards):
     return segments_for(run_seconds(wildcards))
+
+
+def run_mem_mb(wildcards):
+    """Memory (MB) to ask for one run's job, of the grid or of the cost study:
+    500 MB plus 50 kB a particle."""
+    return 500 + int(wildcards.N) // 20
 
 
 #: The shortest runtime (minutes) a job asks for: the first job of a kind of

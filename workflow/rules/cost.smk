@@ -27,7 +27,7 @@ rule cost_run:
         lambda wc: short_run_group(wc, cost_expected_minutes)
     resources:
         runtime=cost_expected_minutes,
-        mem_mb=lambda wc: 500 + int(wc.N) // 20,
+        mem_mb=run_mem_mb,
     params:
         python=PYTHON,
         init="",

@@ -42,7 +42,7 @@ rule run:
         short_run_group
     resources:
         runtime=expected_minutes,
-        mem_mb=lambda wc: 500 + int(wc.N) // 20,
+        mem_mb=run_mem_mb,
     params:
         init=start_options,
         wall=wall_option,
@@ -68,7 +68,7 @@ rule run_segment:
     threads: 1
     resources:
         runtime=expected_minutes,
-        mem_mb=lambda wc: 500 + int(wc.N) // 20,
+        mem_mb=run_mem_mb,
     params:
         init=start_options,
         wall=segment_stop_options,
