@@ -25,7 +25,15 @@ configfile: os.path.join(workflow.basedir, "config.yaml")
 report: "workflow/report/workflow.rst"
 
 
-include: "workflow/rules/common.smk"
+# Helpers, one file per concern (docs/layout.md), then the rules.
+include: "workflow/rules/config.smk"
+include: "workflow/rules/paths.smk"
+include: "workflow/rules/figure_runs.smk"
+include: "workflow/rules/cluster.smk"
+include: "workflow/rules/run_command.smk"
+include: "workflow/rules/sources.smk"
+include: "workflow/rules/cost_plan.smk"
+include: "workflow/rules/estimate.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/figures.smk"

@@ -3,7 +3,7 @@
 #
 # Every run is one scene (alpha, phi, gammadot, mu, N) with the scale's
 # integrator settings; docs/figures.md says which runs each figure needs, and
-# workflow/rules/common.smk turns that into paths.
+# workflow/rules/figure_runs.smk turns that into paths.
 
 scale: quick
 

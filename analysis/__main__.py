@@ -133,7 +133,7 @@ def _engine_speed(args):
     with open(args.bench) as handle:
         document = cost.speed_document(handle, args.command, args.machine)
     header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
-              "# Used by the run-time estimates (workflow/rules/common.smk) and by\n"
+              "# Used by the run-time estimates (workflow/rules/cluster.smk) and by\n"
               "# `snakemake estimate`. Regenerate (docs/performance.md):\n"
               "#   python -m analysis engine-speed BENCH.jsonl --command ... "
               "--machine ... --out THIS\n")

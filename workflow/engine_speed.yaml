@@ -1,5 +1,5 @@
 # Measured engine speed: particle-steps per CPU second, one thread.
-# Used by the run-time estimates (workflow/rules/common.smk) and by
+# Used by the run-time estimates (workflow/rules/cluster.smk) and by
 # `snakemake estimate`. Regenerate (docs/performance.md):
 #   python -m analysis engine-speed BENCH.jsonl --command ... --machine ... --out THIS
 command: 'for i in heun verlet; do NUMBA_NUM_THREADS=1 python -m engine bench --alpha 1.0 --alpha 1.02

@@ -4,8 +4,11 @@
 # Each figure gets its own aggregate of exactly the runs it needs, so a figure
 # target runs only its own simulations; runs.nc, extrapolations.nc and
 # phi_J.nc hold everything of the scale. Every rule has the analysis package's
-# sources as inputs (ANALYSIS_SOURCES, common.smk): editing analysis/ reruns the
+# sources as inputs (ANALYSIS_SOURCES, sources.smk): editing analysis/ reruns the
 # datasets and what is drawn from them.
+
+import json
+import os
 
 
 rule aggregate_figure:

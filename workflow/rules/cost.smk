@@ -10,8 +10,12 @@
 # (ENGINE_RUN); a time step the engine refuses as unstable (exit 3) is
 # recorded as an "unstable" point instead of failing the target. The table,
 # the choice of defaults and the figure come from analysis/cost.py and
-# figures/cost.py; the helpers (cost_plan, cost_path, estimate_text) are in
-# common.smk.
+# figures/cost.py; the helpers are in cost_plan.smk (cost_plan, cost_path) and
+# estimate.smk (estimate_text).
+
+import json
+import os
+
 
 rule cost_run:
     conda:
@@ -41,6 +45,9 @@ rule cost_run:
         interval=C["sample_interval"],
     shell:
         COST_ENGINE_RUN
+
+import json
+import os
 
 
 rule cost_table:

@@ -1,5 +1,5 @@
 # Every simulation of the grid: the engine's command line (ENGINE_RUN,
-# common.smk) on one scene; the cost study's runs (cost.smk) use the same
+# run_command.smk) on one scene; the cost study's runs (cost.smk) use the same
 # command with their own settings.
 #
 # A run expected to take longer than one job may (slurm_max_runtime) is split

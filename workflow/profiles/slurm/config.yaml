@@ -15,7 +15,7 @@ latency-wait: 60
 rerun-incomplete: true
 printshellcmds: true
 group-components:
-  - short_runs=30       # runs expected under 10 minutes: 30 to a submission (SHORT_RUNS_PER_JOB, common.smk)
+  - short_runs=30       # runs expected under 10 minutes: 30 to a submission (SHORT_RUNS_PER_JOB, cluster.smk)
 default-resources:
   slurm_account: ""
   slurm_partition: ""

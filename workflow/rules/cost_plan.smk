@@ -1,0 +1,90 @@
+# The cost-accuracy study's plan (rules in cost.smk): its reference scene, the
+# runs that each vary one setting, their paths and their runtimes.
+
+
+C = S["cost"]
+COST_REF = C["reference"]
+COST_PHI = configured_phi_J(C["alpha"])
+if COST_PHI is None:
+    raise ValueError(f"config: scales.{SCALE}.cost.alpha = {C['alpha']} needs a "
+                     f"configured phi_J (scales.{SCALE}.phi_J)")
+COST_SCENE = ("{integrator}/dt~{dt}/tolerance~{tolerance}/strain~{strain}/"
+              "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}")
+COST_RUN_PATH = f"results/{{scale}}/cost/runs/{COST_SCENE}.nc"
+COST_LOG_PATH = f"results/{{scale}}/logs/cost/{COST_SCENE}.log"
+COST_BENCHMARK_PATH = f"results/{{scale}}/benchmarks/cost/{COST_SCENE}.tsv"
+#: A study run: the grid's command line; a run the engine stops as unstable
+#: (exit 3) leaves a marker file instead of failing.
+COST_ENGINE_RUN = f"{ENGINE_RUN}{RECORD_UNSTABLE}"
+
+
+wildcard_constraints:
+    integrator=r"heun|verlet",
+    dt=r"[0-9]+(\.[0-9]+)?",
+    tolerance=r"[0-9]e[-+][0-9]{2}",
+    strain=r"[0-9]+(\.[0-9]+)?",
+
+
+def cost_settings(series=None, value=None):
+    """Settings of a run of the study: the reference, with one changed."""
+    settings = {"dt": float(COST_REF["dt"]), "integrator": COST_REF["integrator"],
+                "contact_tolerance": float(COST_REF["contact_tolerance"]),
+                "strain": float(COST_REF["strain"]), "N": int(COST_REF["N"])}
+    if series in ("dt-heun", "dt-verlet"):
+        settings.update(dt=float(value), integrator=series[len("dt-"):])
+    elif series == "tolerance":
+        settings["contact_tolerance"] = float(value)
+    elif series == "strain":
+        settings["strain"] = float(value)
+    elif series == "N":
+        settings["N"] = int(value)
+    elif series is not None:
+        raise ValueError(f"unknown cost series {series}")
+    return settings
+
+
+def cost_path(settings):
+    return COST_RUN_PATH.format(
+        scale=SCALE, integrator=settings["integrator"], dt=f"{settings['dt']:g}",
+        tolerance=f"{settings['contact_tolerance']:.0e}",
+        strain=f"{settings['strain']:g}", alpha=fmt_alpha(C["alpha"]),
+        phi=fmt_phi(COST_PHI), gammadot=fmt_rate(C["gammadot"]), mu="inf",
+        N=settings["N"])
+
+
+def cost_plan():
+    """Every point of the study: series, value, run path, settings."""
+    vary = C["vary"]
+    points = [(f"dt-{integrator}", dt) for integrator in ("heun", "verlet")
+              for dt in vary["dt"]]
+    points += [("tolerance", tol) for tol in vary["contact_tolerance"]]
+    points += [("strain", strain) for strain in vary["strain"]]
+    points += [("N", N) for N in vary["N"]]
+    plan = []
+    for series, value in points:
+        settings = cost_settings(series, value)
+        plan.append({"series": series, "value": f"{value:g}", "path": cost_path(settings),
+                     "settings": settings})
+    return plan
+
+
+def cost_runs():
+    return unique([cost_path(cost_settings())] + [p["path"] for p in cost_plan()])
+
+
+def cost_run_settings(entry):
+    """A study run in the estimate's terms."""
+    s = entry["settings"]
+    return {"path": entry["path"], "alpha": C["alpha"], "N": s["N"],
+            "gammadot": C["gammadot"], "dt": s["dt"], "integrator": s["integrator"],
+            "warmup_strain": C["warmup_strain"], "strain": s["strain"]}
+
+
+def cost_expected_minutes(wildcards):
+    """A study run is one job (not split into segments): one that needs more
+    than SLURM_MAX_RUNTIME goes on through the retries (--max-wall-time, exit
+    75, resume)."""
+    return job_minutes(SPEED.run_seconds(
+        float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot),
+        float(wildcards.dt), wildcards.integrator, C["warmup_strain"],
+        float(wildcards.strain)))

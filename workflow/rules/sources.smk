@@ -1,0 +1,42 @@
+# Results follow code: the package code behind each output (a change of the
+# engine's source reruns the runs; editing analysis/ or a figure's module
+# reruns what is made from it).
+
+import glob
+import os
+
+
+def package_sources(package):
+    """The Python files of one of the project's packages (engine, analysis,
+    figures)."""
+    return sorted(glob.glob(os.path.join(workflow.basedir, package, "*.py")))
+
+
+def _engine_source_hash():
+    """engine.checkpoint.source_hash(): the SHA-256 of the engine's sources
+    (and analysis/statistics.py, which a run's summary uses), the code
+    version a run file and a checkpoint record. The module is loaded from its
+    file alone: importing the engine package would import numba here."""
+    import importlib.util
+
+    path = os.path.join(workflow.basedir, "engine", "checkpoint.py")
+    spec = importlib.util.spec_from_file_location("_shearjam_engine_checkpoint", path)
+    loaded = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(loaded)
+    return loaded.source_hash()
+
+
+#: A param of every simulation job: a change of the engine's source (its
+#: content, not its mtime) reruns the runs (Snakemake's params trigger).
+ENGINE_SOURCE = _engine_source_hash()
+#: An input of every analysis job: editing analysis/ reruns the datasets.
+ANALYSIS_SOURCES = package_sources("analysis")
+
+
+def figure_sources(wildcards):
+    """The code that draws a figure: its module, the figures' shared modules,
+    and analysis/ (figures/common.py uses analysis.aggregate)."""
+    shared = [path for path in package_sources("figures")
+              if os.path.basename(path) in ("__init__.py", "__main__.py", "common.py")]
+    own = os.path.join(workflow.basedir, "figures", f"{wildcards.figure}.py")
+    return [own] + shared + ANALYSIS_SOURCES
