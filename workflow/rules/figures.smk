@@ -1,9 +1,10 @@
 # One rule draws every figure from its datasets alone; fig2 ... fig11 are the
 # targets. The code that draws a figure is an input (figure_sources,
-# sources.smk): editing its module redraws that figure and nothing else; editing
-# the shared modules (figures/common.py ...), analysis/ or the study's published
-# values (analysis/study.yaml, drawn as references) redraws all. The PNG goes
-# into `snakemake --report`, captioned per figure by workflow/report/figure.rst.
+# sources.smk): editing its module redraws that figure and nothing else;
+# editing the shared modules (figures/common.py, figures/spec.py ...),
+# analysis/ or the study's published values (analysis/study.yaml, drawn as
+# references) redraws all. The PNG goes into `snakemake --report`, captioned
+# per figure by workflow/report/figure.rst.
 
 import os
 
