@@ -7,19 +7,20 @@ from . import spec
 from .common import LABELS, legend, no_data, panels, phi_J_line, plot_against_phi, \
     plot_spheres_reference, study_last, study_mark, study_value
 
+ALPHA = spec.ELLIPSOID_ALPHA
 
 
 def draw(data):
     phi_min = spec.PHI_MIN["fig10"]
     fig, (ax,) = panels(1, width=3.4)
-    drawn = plot_against_phi(ax, data, "gRT", 1.02, data.rates, phi_min=phi_min, ls="-",
+    drawn = plot_against_phi(ax, data, "gRT", ALPHA, data.rates, phi_min=phi_min, ls="-",
                              lw=0.8)
     drawn |= plot_spheres_reference(ax, data, "gRT", phi_min)
     ax.set_xlabel(LABELS["phi"])
     ax.set_ylabel(LABELS["gRT"])
     if drawn:
-        phi_J_line(ax, data, 1.02)
-        phi_J = data.phi_J_of(1.02)
+        phi_J_line(ax, data, ALPHA)
+        phi_J = data.phi_J_of(ALPHA)
         if phi_J is not None:
             study_mark(ax, study_value("S7", "gRT"), x=phi_J,
                        label=r"study: $g_{RT}$ at $\phi_J$, $\dot\gamma\to0$")

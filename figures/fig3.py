@@ -2,29 +2,32 @@
 at the respective phi_J; v/w at phi_J(1.02) against gammadot with its fit,
 [v/w]0 printed and the study's [v/w]0 (S5) as a star on the gammadot -> 0
 edge (c); W against phi at alpha = 1.02, with the legend of shear rates (d)."""
+from . import spec
 from .common import (alpha_style, fit_curve, legend, no_data, panels, phi_J_line,
                      plot_against_phi, plot_against_rate, study_mark, study_value)
+
+ALPHA = spec.ELLIPSOID_ALPHA
 
 
 def draw(data):
     fig, (a, b, c, d) = panels(4, columns=2, aspect=0.75)
     rates = data.rates
-    for ax, alpha in ((a, 1.0), (b, 1.02)):
+    for ax, alpha in ((a, spec.SPHERE_ALPHA), (b, ALPHA)):
         if not plot_against_phi(ax, data, "v_over_w", alpha, rates, ls="-", lw=0.8):
             no_data(ax, f"v/w at alpha {alpha:.2f}")
         phi_J_line(ax, data, alpha)
-    phi_J = data.phi_J_of(1.02)
-    if not plot_against_rate(c, data, "v_over_w", 1.02, phi_J, ls="none", color="k",
-                             **alpha_style(1.02)):
+    phi_J = data.phi_J_of(ALPHA)
+    if not plot_against_rate(c, data, "v_over_w", ALPHA, phi_J, ls="none", color="k",
+                             **alpha_style(ALPHA)):
         no_data(c, "v/w at phi_J(1.02)")
     else:
-        fit_curve(c, data, "v_over_w", 1.02, phi_J, print_value=True, color="C3")
+        fit_curve(c, data, "v_over_w", ALPHA, phi_J, print_value=True, color="C3")
         value = study_value("S5", "v_over_w")
         study_mark(c, value, label=rf"study: $[v/\omega]_0={value:g}$ ($\dot\gamma\to0$)")
         legend(c)
-    if plot_against_phi(d, data, "W", 1.02, rates, ls="-", lw=0.8):
+    if plot_against_phi(d, data, "W", ALPHA, rates, ls="-", lw=0.8):
         legend(d)
     else:
         no_data(d, "W at alpha 1.02")
-    phi_J_line(d, data, 1.02)
+    phi_J_line(d, data, ALPHA)
     return fig
