@@ -35,7 +35,7 @@ ANALYSIS_SOURCES = package_sources("analysis")
 
 def figure_sources(wildcards):
     """The code that draws a figure: its module, the figures' shared modules
-    (the style, and the design facts of figures/spec.py that figs 2, 4, 7-10
+    (the style, and the design facts of figures/spec.py that figs 2-4, 7-10
     draw from), and analysis/ (figures/common.py uses analysis.aggregate)."""
     shared = [path for path in package_sources("figures")
               if os.path.basename(path) in ("__init__.py", "__main__.py", "common.py",
