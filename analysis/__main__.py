@@ -19,12 +19,6 @@ import sys
 
 from . import aggregate as aggregation
 
-#: Quantities the figures extrapolate to gammadot -> 0 (docs/figures.md, figs 3c, 6, 11).
-#: gRT for the study's -gRT0 (analysis/study.yaml, S7).
-EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
-                "gRT")
-
-
 def _aggregate(args):
     ds = aggregation.aggregate(args.runs)
     aggregation.write_runs(ds, args.out, args.command)
@@ -32,7 +26,7 @@ def _aggregate(args):
 
 
 def _extrapolate(args):
-    from .fits import fit_dataset
+    from .fits import EXTRAPOLATED, fit_dataset
 
     grid = aggregation.to_grid(aggregation.open_runs(args.runs, "extrapolate: runs file"))
     names = [name for name in EXTRAPOLATED if name in grid and f"{name}_err" in grid]
@@ -135,7 +129,7 @@ def _engine_speed(args):
     with open(args.bench) as handle:
         document = cost.speed_document(handle, args.command, args.machine)
     header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
-              "# Used by the run-time estimates (workflow/rules/common.smk) and by\n"
+              "# Used by the run-time estimates (workflow/rules/cluster.smk) and by\n"
               "# `snakemake estimate`. Regenerate (docs/performance.md):\n"
               "#   python -m analysis engine-speed BENCH.jsonl --command ... "
               "--machine ... --out THIS\n")
