@@ -108,8 +108,8 @@ def _cost_table(args):
     from . import cost
 
     plan = json.loads(args.plan)
-    table = cost.cost_table(plan, args.reference, args.standard_strain)
     current = json.loads(args.current) if args.current else None
+    table = cost.cost_table(plan, args.reference, args.standard_strain, current)
     recommendation = cost.recommend(table, current)
     table.to_csv(args.csv, index=False)
     summary = cost.summary_markdown(table, recommendation)

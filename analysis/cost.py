@@ -276,13 +276,14 @@ def record_unstable(log_path, out, settings=None, command=None):
     return message
 
 
-def cost_table(plan, reference, standard_strain):
+def cost_table(plan, reference, standard_strain, current=None):
     """The study's table (a ``pandas.DataFrame``).
 
     ``plan``: entries ``{"series", "value", "path", "settings"}`` (settings:
     ``dt, integrator, contact_tolerance, strain, N``, used for unstable
     runs); ``reference``: path of the reference run; ``standard_strain``: the
-    production strain of the scale's standard runs.
+    production strain of the scale's standard runs; ``current``: the scale's
+    defaults ``{dt, integrator, contact_tolerance}`` (or None).
 
     One row per entry plus a ``reference`` row and a ``standard`` row (kind
     ``threshold``: ``<name>_error`` is the statistical error of a standard
@@ -297,7 +298,9 @@ def cost_table(plan, reference, standard_strain):
     standard run's statistical error; ``resolved`` whether every
     ``_dev_err`` does (else the comparison is limited by noise). The combined error assumes independent runs; runs from
     the same initial state stay correlated for a while, so for them it is an
-    upper bound on the noise of the deviation."""
+    upper bound on the noise of the deviation. ``default`` marks the rows
+    that hold the current defaults (``default_rows``; none without
+    ``current``)."""
     import pandas as pd
 
     ref = read_cost_run(reference)
@@ -344,7 +347,32 @@ def cost_table(plan, reference, standard_strain):
     table["resolved"] = [bool(r) if kind == "systematic" and status == "ok" else None
                          for r, status, kind in zip(resolved, table["status"],
                                                     table["kind"])]
+    table["default"] = default_rows(table, current)
     return table
+
+
+def default_rows(table, current):
+    """Which rows hold the current defaults ``{dt, integrator,
+    contact_tolerance}``: in the time-step series of the current integrator
+    the row at the current ``dt``, in the tolerance series the row at the
+    current tolerance. Each run differs from the reference in one setting, so
+    a row is judged by the setting its series varies (as ``recommend`` judges
+    the defaults); the reference row, ``N`` and the strain series never are.
+    A boolean array (all false for ``current`` None)."""
+    flags = np.zeros(len(table), dtype=bool)
+    if current is None:
+        return flags
+    try:
+        dt, integrator = float(current["dt"]), str(current["integrator"])
+        tolerance = float(current["contact_tolerance"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise CostError(f"cost: the current defaults need dt, integrator and "
+                        f"contact_tolerance ({error!r})") from None
+    series = table["series"].values
+    flags |= (series == f"dt-{integrator}") & _same(table["dt"].astype(float), dt)
+    flags |= (series == "tolerance") & _same(
+        table["contact_tolerance"].astype(float), tolerance)
+    return flags
 
 
 def _row(series, kind, value, path, record, ref, same):

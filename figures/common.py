@@ -549,6 +549,62 @@ def note(ax, text):
     return artist
 
 
+#: Offsets (points) at which ``place_labels`` tries a label beside its
+#: point, in turn, each with the alignment that keeps the text on its side.
+LABEL_OFFSETS = tuple((d * dx, d * dy, ha, va) for d in (1.0, 2.5) for dx, dy, ha, va in (
+    (3, 3, "left", "bottom"), (3, -3, "left", "top"), (-3, 3, "right", "bottom"),
+    (-3, -3, "right", "top"), (0, 5, "center", "bottom"), (0, -5, "center", "top"),
+    (5, 0, "left", "center"), (-5, 0, "right", "center")))
+
+
+def place_labels(ax, points, taken, fontsize=5.5):
+    """Label points where no text covers another: ``points`` holds ``(x, y,
+    text, color)`` in data coordinates. For each point the offsets of
+    ``LABEL_OFFSETS`` are tried in turn; the first whose box lies in the panel
+    and overlaps neither a box of ``taken`` (the labels placed so far, in
+    display coordinates, shared by the panels of a figure) nor another text
+    of the panel is kept, the first that also covers no data where there is
+    one; its box joins ``taken``. A label with no free place is left out. The
+    figure must be laid out first (``draw_without_rendering``); the labels
+    take no part in the layout, so it stays as it is. Returns the labels."""
+    renderer = ax.figure.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    data = _data_points(ax)
+    others = [t.get_window_extent(renderer) for t in ax.texts
+              if t.get_visible() and t.get_text()]
+    placed = []
+    for x, y, text, color in points:
+        label = ax.annotate(text, (x, y), xytext=LABEL_OFFSETS[0][:2],
+                            textcoords="offset points", fontsize=fontsize, color=color)
+        label.set_in_layout(False)
+        free = clear = None
+        for k, (dx, dy, ha, va) in enumerate(LABEL_OFFSETS):
+            label.xyann = (dx, dy)
+            label.set_horizontalalignment(ha)
+            label.set_verticalalignment(va)
+            box = label.get_window_extent(renderer).padded(1)
+            inside = (box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y0 >= frame.y0
+                      and box.y1 <= frame.y1)
+            if not inside or any(box.overlaps(b) for b in taken + others):
+                continue
+            free = k if free is None else free
+            if not ((data[:, 0] >= box.x0) & (data[:, 0] <= box.x1) &
+                    (data[:, 1] >= box.y0) & (data[:, 1] <= box.y1)).any():
+                clear = k
+                break
+        chosen = clear if clear is not None else free
+        if chosen is None:
+            label.remove()
+            continue
+        dx, dy, ha, va = LABEL_OFFSETS[chosen]
+        label.xyann = (dx, dy)
+        label.set_horizontalalignment(ha)
+        label.set_verticalalignment(va)
+        taken.append(label.get_window_extent(renderer).padded(1))
+        placed.append(label)
+    return placed
+
+
 class PlainLogFormatter(mticker.LogFormatterSciNotation):
     """Labels of a log axis that spans less than about a decade: plain
     numbers (0.02, 1.5) at the ticks matplotlib labels, not 2x10^-2."""

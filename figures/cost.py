@@ -2,16 +2,28 @@
 
 One panel per observable (``p``, ``v/w``, ``W``, ``T``, ``X``, ``R``): the
 error against the CPU time of the run's production strain, log-log, one
-series per setting of the cost–accuracy study (``analysis.cost``), each point
-labelled by its value. The error is in units of the statistical error of a
-standard run of the scale (the dashed line at 1): for the systematic series
-(time step for each integrator, solver tolerance, ``N``; filled markers, solid
-lines) it is ``|x - x_ref|`` with the combined statistical error as error bar,
-an open marker where the deviation is within that error (consistent with
-zero); for the statistical series (production strain; open markers, dashed)
-it is the run's own statistical error, and (small markers, dotted) its
-deviation from the reference, of which these runs are the first part. The star is the reference run's own
-statistical error. Unstable runs are listed on the figure.
+marker and colour per series of the cost–accuracy study (``analysis.cost``),
+explained once in the figure's legend. The error is in units of the
+statistical error ``sigma_std`` of a standard run of the scale; the shaded
+band below the dashed line at 1 is "within the error". For the systematic
+series (time step for each integrator, solver tolerance, ``N``; filled
+markers) it is ``|x - x_ref|`` with the combined statistical error as a
+faint error bar, an open marker where the deviation is within that error
+(consistent with zero); for the statistical series (production strain; open
+markers, dashed) it is the run's own statistical error, and (small markers,
+dotted) its deviation from the reference, of which these runs are the first
+part. The star is the reference run's own statistical error.
+
+The **front** (black staircase) joins the settings that are cheapest for
+their error: the stable runs of the systematic series and the reference (all
+of the reference's production strain, so their CPU times compare settings)
+that no other such run beats in both CPU time and error; the staircase reads
+"the least CPU time for an error up to this". The strain series is not on it:
+it varies how long a run is, not a setting. The scale's current defaults
+(the table's ``default`` column) are ringed. Only the front and the defaults
+are labelled with their value, each label where it covers no other text
+(``place_labels``); a label with no free place is left out. Unstable runs
+are listed above the panels.
 
 ``draw(table)`` takes the table ``cost.csv`` as a ``pandas.DataFrame``.
 """
@@ -19,7 +31,9 @@ import math
 
 import numpy as np
 
-from .common import LABELS, PAGE_WIDTH, no_data, panels
+import matplotlib.ticker as mticker
+
+from .common import LABELS, PAGE_WIDTH, no_data, panels, place_labels, tidy_log_axes
 
 OBSERVABLES = ("p", "v_over_w", "W", "frac_T", "frac_X", "frac_R")
 STYLE = {
@@ -29,9 +43,16 @@ STYLE = {
     "N": dict(color="C3", marker="D", ls="-", label=r"$N$"),
     "strain": dict(color="C4", marker="v", ls="--", label="strain (statistical)"),
 }
+REFERENCE_LABEL = "reference (its statistical error)"
+FRONT_LABEL = "front: cheapest for its error"
+DEFAULT_LABEL = "current default"
+WITHIN_LABEL = r"within the error ($\leq\sigma_\mathrm{std}$)"
+X_LABEL = "production CPU time (s)"
 
 
 def _value_label(series, value):
+    if series == "reference":
+        return "ref"
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -40,87 +61,155 @@ def _value_label(series, value):
         mantissa, exponent = f"{value:.0e}".split("e")
         return rf"$10^{{{int(exponent)}}}$" if mantissa == "1" else f"{value:.0e}"
     if series == "N":
-        return f"{int(value)}"
+        return f"N={int(value)}"
     return f"{value:g}"
+
+
+def _points(rows, name):
+    """CPU time, error ratio and the rows themselves, where both are finite
+    and the error is > 0 (a log axis), sorted by CPU time."""
+    x = rows["production_cpu_time"].astype(float).values
+    y = rows[f"{name}_ratio"].astype(float).values
+    keep = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    order = np.argsort(x[keep], kind="stable")
+    return x[keep][order], y[keep][order], rows[keep].iloc[order]
+
+
+def front(x, y):
+    """Indices of the Pareto front of points ``(x, y)``: those that no other
+    point beats in both (less or equal in both, less in one), by increasing
+    ``x``."""
+    order = np.lexsort((y, x))
+    chosen, best = [], math.inf
+    for k in order:
+        if y[k] < best:
+            chosen.append(int(k))
+            best = y[k]
+    return chosen
+
+
+def _panel(ax, table, name, sigma):
+    """Draw one observable; returns the points to label, ``(x, y, text,
+    color)``, defaults first, then the front by increasing CPU time."""
+    ok = table[table["status"] == "ok"]
+    for series, style in STYLE.items():
+        x, y, rows = _points(ok[ok["series"] == series], name)
+        if not len(x):
+            continue
+        color, marker = style["color"], style["marker"]
+        ax.plot(x, y, color=color, ls=style["ls"], lw=0.6, alpha=0.6)
+        if series != "strain":
+            err = rows[f"{name}_dev_err"].astype(float).values / sigma
+            ax.errorbar(x, y, yerr=[np.minimum(err, 0.95 * y), err], ls="none",
+                        color=color, lw=0.5, alpha=0.3)
+            resolved = y > err
+            ax.plot(x[resolved], y[resolved], ls="none", marker=marker, color=color,
+                    label=style["label"])
+            ax.plot(x[~resolved], y[~resolved], ls="none", marker=marker, color=color,
+                    mfc="white", label=None if resolved.any() else style["label"])
+        else:
+            ax.plot(x, y, ls="none", marker=marker, color=color, mfc="white",
+                    label=style["label"])
+            # the same runs' deviation from the reference (they are its first
+            # part: transients and slow fluctuations of short runs show here)
+            dev = np.abs(rows[f"{name}_dev"].astype(float).values) / sigma
+            show = np.isfinite(dev) & (dev > 0)
+            if show.any():
+                ax.plot(x[show], dev[show], ls=":", lw=0.6, marker=marker, ms=2,
+                        color=color, alpha=0.6, label=r"strain: $|x - x_\mathrm{ref}|$")
+    x, y, rows = _points(ok[ok["series"] == "reference"], name)
+    if len(x):
+        ax.plot(x[:1], y[:1], ls="none", marker="*", ms=7, color="k",
+                label=REFERENCE_LABEL)
+    labels = []
+    if "default" in table:
+        x, y, rows = _points(ok[ok["default"].astype(bool)], name)
+        if len(x):
+            ax.plot(x, y, ls="none", marker="o", ms=8, mfc="none", mec="k", mew=0.9,
+                    gid="default", label=DEFAULT_LABEL, zorder=4)
+            labels += [(xi, yi, _value_label(s, v), STYLE[s]["color"])
+                       for xi, yi, s, v in zip(x, y, rows["series"], rows["value"])]
+    settings = ok[ok["kind"].isin(["systematic", "reference"])]
+    x, y, rows = _points(settings, name)
+    if len(x):
+        on = front(x, y)
+        fx, fy = x[on], y[on]
+        # the staircase as explicit corners, so that its segments count as data
+        # where the labels look for room
+        sx = np.repeat(fx, 2)[1:]
+        sy = np.repeat(fy, 2)[:-1]
+        ax.plot(sx, sy, color="k", lw=1.1, alpha=0.8, zorder=1.5, gid="front",
+                label=FRONT_LABEL)
+        done = {(xi, yi) for xi, yi, _, _ in labels}
+        labels += [(xi, yi, _value_label(s, v), STYLE.get(s, {"color": "k"})["color"])
+                   for xi, yi, s, v in zip(fx, fy, rows["series"].values[on],
+                                           rows["value"].values[on])
+                   if (xi, yi) not in done]
+    return labels
+
+
+def _whole_decades(ax):
+    """The CPU-time axis from one power of ten to another, at least two
+    decades: labels at the powers of ten only (a narrow panel has no room for
+    the minor ones)."""
+    lo, hi = ax.get_xlim()
+    if not (lo > 0 and hi > lo):
+        return
+    lo, hi = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
+    hi = max(hi, lo + 2)
+    ax.set_xlim(10.0 ** lo, 10.0 ** hi)
+    ax.xaxis.set_minor_formatter(mticker.NullFormatter())
 
 
 def draw(table):
     fig, axes = panels(len(OBSERVABLES), columns=3, width=PAGE_WIDTH, aspect=0.85)
     standard = table[table["kind"] == "threshold"]
-    ok = table[table["status"] == "ok"]
     strain = float(standard["production_strain"].iloc[0]) if len(standard) else math.nan
+    to_label = {}
     for ax, name in zip(axes, OBSERVABLES):
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("production CPU time (s)")
+        ax.set_xlabel(X_LABEL)
         ax.set_ylabel(f"error of {LABELS.get(name, name)} / $\\sigma_\\mathrm{{std}}$")
         if f"{name}_ratio" not in table or not np.isfinite(
                 table[f"{name}_ratio"].astype(float)).any():
             no_data(ax, name)
             continue
         sigma = float(standard[f"{name}_error"].iloc[0]) if len(standard) else math.nan
-        drawn = False
-        for series, style in STYLE.items():
-            rows = ok[ok["series"] == series]
-            x = rows["production_cpu_time"].astype(float).values
-            y = rows[f"{name}_ratio"].astype(float).values
-            keep = np.isfinite(x) & np.isfinite(y) & (y > 0)
-            if not keep.any():
-                continue
-            rows, x, y = rows[keep], x[keep], y[keep]
-            order = np.argsort(x)
-            rows, x, y = rows.iloc[order], x[order], y[order]
-            systematic = series != "strain"
-            err = (rows[f"{name}_dev_err"].astype(float).values / sigma) if systematic \
-                else None
-            ax.plot(x, y, color=style["color"], ls=style["ls"], lw=0.8,
-                    label=style["label"])
-            if systematic:
-                lower = np.minimum(err, 0.95 * y)
-                ax.errorbar(x, y, yerr=[lower, err], ls="none", color=style["color"],
-                            lw=0.6, alpha=0.45)
-                resolved = y > err
-                ax.plot(x[resolved], y[resolved], ls="none", marker=style["marker"],
-                        color=style["color"])
-                ax.plot(x[~resolved], y[~resolved], ls="none", marker=style["marker"],
-                        color=style["color"], mfc="white")
-            else:
-                ax.plot(x, y, ls="none", marker=style["marker"], color=style["color"],
-                        mfc="white")
-                # the same runs' deviation from the reference (they are its first
-                # part: transients and slow fluctuations of short runs show here)
-                dev = np.abs(rows[f"{name}_dev"].astype(float).values) / sigma
-                show = np.isfinite(dev) & (dev > 0)
-                if show.any():
-                    ax.plot(x[show], dev[show], ls=":", lw=0.8, marker=style["marker"],
-                            ms=2.5, color=style["color"],
-                            label=r"strain: $|x - x_\mathrm{ref}|$")
-            for xi, yi, value in zip(x, y, rows["value"].values):
-                ax.annotate(_value_label(series, value), (xi, yi), xytext=(2, 2),
-                            textcoords="offset points", fontsize=5,
-                            color=style["color"])
-            drawn = True
-        ref = ok[ok["series"] == "reference"]
-        if len(ref):
-            x = float(ref["production_cpu_time"].iloc[0])
-            y = float(ref[f"{name}_ratio"].iloc[0])
-            if np.isfinite(x) and np.isfinite(y) and y > 0:
-                ax.plot([x], [y], ls="none", marker="*", ms=7, color="k",
-                        label="reference (its statistical error)")
+        ax.set_title(rf"$\sigma_\mathrm{{std}} = {sigma:.2g}$", loc="right", fontsize=6,
+                     pad=3, color="0.3")
+        to_label[name] = _panel(ax, table, name, sigma)
         ax.axhline(1.0, color="0.3", ls="--", lw=0.8,
                    label=rf"$\sigma_\mathrm{{std}}$: standard run, strain {strain:g}")
-        ax.text(0.03, 0.03, rf"$\sigma_\mathrm{{std}} = {sigma:.2g}$",
-                transform=ax.transAxes, fontsize=6, color="0.3")
-        if not drawn:
+        if not ax.lines[:-1]:
             no_data(ax, f"no finite errors of {name}")
-    handles, labels = axes[0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=6.5,
-                   frameon=False)
+            continue
+        _whole_decades(ax)
+        lo, hi = ax.get_ylim()
+        ax.axhspan(min(lo, 1e-3), 1.0, color="C2", alpha=0.08, lw=0, label=WITHIN_LABEL)
+        ax.set_ylim(lo, hi)
+    handles, labels = {}, []
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            if label not in handles:
+                handles[label] = handle
+                labels.append(label)
+    if labels:
+        fig.legend([handles[k] for k in labels], labels, loc="outside lower center",
+                   ncol=4, fontsize=6.5, frameon=False)
     unstable = table[table["status"] == "unstable"]
     if len(unstable):
+        defaults = unstable["default"].astype(bool).values if "default" in unstable \
+            else np.zeros(len(unstable), dtype=bool)
         fig.suptitle("unstable (engine stopped): " + ", ".join(
-            f"{s} {_value_label(s, v)}" for s, v in zip(unstable["series"],
-                                                         unstable["value"])),
+            f"{s} {_value_label(s, v)}" + (" (the current default)" if d else "")
+            for s, v, d in zip(unstable["series"], unstable["value"], defaults)),
             fontsize=7, color="C3")
+    # labels last, on the final layout (tick labels included)
+    tidy_log_axes(fig)
+    fig.draw_without_rendering()
+    taken = []
+    for ax, name in zip(axes, OBSERVABLES):
+        for label in place_labels(ax, to_label.get(name, []), taken):
+            label.set_gid("label")
     return fig

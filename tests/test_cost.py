@@ -250,26 +250,117 @@ def test_missing_run_file_is_named(study, tmp_path):
 
 # ---------------------------------------------------------------- figure, CLIs
 
-def test_figure_draws_every_series_labelled(study):
+CURRENT = {"dt": 0.1, "integrator": "heun", "contact_tolerance": 1e-10}
+
+
+def test_default_rows_are_the_current_settings(study):
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0, current=CURRENT)
+    marked = table[table["default"]]
+    assert sorted(zip(marked["series"], marked["value"])) == [
+        ("dt-heun", "0.1"), ("tolerance", "1e-10")]
+    assert not cost.cost_table(plan, ref, 1.0)["default"].any()
+    with pytest.raises(cost.CostError, match="contact_tolerance"):
+        cost.cost_table(plan, ref, 1.0, current={"dt": 0.1, "integrator": "heun"})
+
+
+def _drawn_tick_labels(ax):
+    """The tick labels a panel shows (matplotlib keeps labels of ticks outside
+    the view too)."""
+    shown = []
+    for axis, k, (lo, hi) in ((ax.xaxis, 0, ax.get_xlim()), (ax.yaxis, 1, ax.get_ylim())):
+        for label in axis.get_ticklabels(which="both"):
+            at = label.get_position()[k]
+            if label.get_visible() and label.get_text() and \
+                    min(lo, hi) * (1 - 1e-9) <= at <= max(lo, hi) * (1 + 1e-9):
+                shown.append(label)
+    return shown
+
+
+def _assert_texts_apart(fig):
+    """No two texts of the drawn figure overlap (renderer boxes): the point
+    labels and every other text of the panels, the titles and the legend."""
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer()
+    boxes = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        boxes += [t.get_window_extent(renderer) for t in ax.texts if t.get_text()]
+        boxes += [t.get_window_extent(renderer) for t in _drawn_tick_labels(ax)]
+        boxes += [axis.label.get_window_extent(renderer) for axis in (ax.xaxis, ax.yaxis)]
+        boxes.append(ax.title.get_window_extent(renderer))
+        boxes.append(ax._right_title.get_window_extent(renderer))
+    if fig._suptitle is not None:
+        boxes.append(fig._suptitle.get_window_extent(renderer))
+    boxes += [t.get_window_extent(renderer) for t in fig.legends[0].get_texts()]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not a.overlaps(b), f"two texts overlap: {a} and {b}"
+
+
+def test_figure_front_default_and_labels_clear_of_each_other(study):
     from figures import cost as figure
 
     plan, ref = study
-    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    table = cost.cost_table(plan, ref, standard_strain=1.0, current=CURRENT)
     fig = figure.draw(table)
     axes = [ax for ax in fig.axes if ax.get_visible()]
     assert len(axes) == len(OBS)
     for ax in axes:
         assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
-        labels = [t.get_text() for t in ax.texts]
-        assert "0.025" in labels and "$10^{-4}$" in labels and "128" in labels
-        assert "0.25" in labels  # the strain series
-        ys = [line.get_ydata() for line in ax.lines if len(line.get_ydata()) == 2
-              and np.allclose(line.get_ydata(), 1.0)]
-        assert ys, "the standard statistical error line at 1"
+        gids = {line.get_gid() for line in ax.lines}
+        assert {"front", "default"} <= gids
+        (default,) = [line for line in ax.lines if line.get_gid() == "default"]
+        heun = table[(table["series"] == "dt-heun") & (table["value"] == "0.1")].iloc[0]
+        assert heun["production_cpu_time"] in default.get_xdata()
+        assert [line for line in ax.lines if len(line.get_ydata()) == 2
+                and np.allclose(line.get_ydata(), 1.0)], "the line at sigma_std"
+        labels = [t for t in ax.texts if t.get_gid() == "label"]
+        assert labels, "the front and the defaults are labelled"
+        assert len(labels) < len(table) // 2, "only the front and the defaults"
+    _assert_texts_apart(fig)
+    # the front of p (every observable shifts alike): verlet 0.1 is the
+    # cheapest with its error, heun 0.2 cheaper still, none beats both
+    p = axes[0]
+    (line,) = [line for line in p.lines if line.get_gid() == "front"]
+    xs, ys = line.get_xdata(), line.get_ydata()
+    assert np.all(np.diff(xs) >= 0) and np.all(np.diff(ys) <= 0), "a staircase"
+    verlet = table[(table["series"] == "dt-verlet") & (table["value"] == "0.1")].iloc[0]
+    assert verlet["production_cpu_time"] in xs
     assert "dt-verlet 0.2" in fig._suptitle.get_text()
-    legend = fig.legends[0]
-    texts = [t.get_text() for t in legend.get_texts()]
-    assert "strain (statistical)" in texts and "solver tolerance" in texts
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    for text in ("strain (statistical)", "solver tolerance", figure.FRONT_LABEL,
+                 figure.DEFAULT_LABEL, figure.WITHIN_LABEL):
+        assert text in texts
+
+
+def test_labels_of_crowded_points_stay_apart(study):
+    """Eleven labelled points (all defaults) within a few per cent of each
+    other: every label placed covers no other text."""
+    from figures import cost as figure
+
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0, current=CURRENT)
+    crowd = table["series"].isin(["dt-heun", "dt-verlet", "tolerance"]) \
+        & (table["status"] == "ok")
+    k = np.arange(crowd.sum())
+    table.loc[crowd, "production_cpu_time"] = 10.0 * 1.03 ** k
+    for name in OBS:
+        table.loc[crowd, f"{name}_ratio"] = 0.5 * 1.05 ** k
+    table.loc[crowd, "default"] = True
+    fig = figure.draw(table)
+    for ax in fig.axes:
+        assert [t for t in ax.texts if t.get_gid() == "label"]
+    _assert_texts_apart(fig)
+
+
+def test_front_is_the_points_no_other_beats():
+    from figures.cost import front
+
+    x = np.array([1.0, 2.0, 3.0, 3.0, 4.0, 5.0])
+    y = np.array([5.0, 6.0, 2.0, 1.0, 1.0, 0.5])
+    assert front(x, y) == [0, 3, 5]
 
 
 def test_command_lines_table_and_figure(study, tmp_path):
@@ -283,6 +374,7 @@ def test_command_lines_table_and_figure(study, tmp_path):
     assert out.returncode == 0, out.stderr
     table = pd.read_csv(csv)
     assert len(table) == len(plan) + 2
+    assert table["default"].sum() == 2  # heun dt 0.1 and tolerance 1e-10
     assert "Cheapest within" in md.read_text()
     pdf, png = tmp_path / "cost.pdf", tmp_path / "cost.png"
     out = subprocess.run([sys.executable, "-m", "figures", "cost", "--table", str(csv),
