@@ -149,6 +149,7 @@ def _integer(text):
 
 def _add_run(subparsers):
     from .measure import GROUPS
+    from . import run as run_module
     from .run import EXIT_RESUME, EXIT_UNSTABLE, RunSpec
 
     spec = RunSpec()
@@ -202,6 +203,35 @@ def _add_run(subparsers):
                      help="production strain, sampled (dimensionless)")
     run.add_argument("--sample-interval", type=_number, default=spec.sample_interval,
                      help="strain between samples (dimensionless)")
+    acc = p.add_argument_group(
+        "accuracy rules (docs/stopping.md)",
+        "a warm-up that ends at the detected steady state, and a production that ends "
+        "when target errors are reached; the default is the fixed strains above")
+    acc.add_argument("--warmup", choices=("fixed", "auto"), default="fixed",
+                     help="fixed: --warmup-strain; auto: until the steady state of "
+                          "--warmup-observables (MSER-5 and a drift test), between "
+                          "--warmup-min-strain and --warmup-max-strain")
+    acc.add_argument("--warmup-min-strain", type=_number, default=None,
+                     help="with --warmup auto: strain always discarded (None: 0)")
+    acc.add_argument("--warmup-max-strain", type=_number, default=None,
+                     help="with --warmup auto: the warm-up ends here even if not steady "
+                          "(None: --warmup-strain)")
+    acc.add_argument("--warmup-observables", default=None,
+                     help="with --warmup auto: comma-separated scalar series (None: "
+                          f"{','.join(run_module.WARMUP_OBSERVABLES)})")
+    acc.add_argument("--target", action="append", default=None, metavar="NAME=ERR",
+                     help="target error of a summary value, absolute (wz_over_gammadot"
+                          "=0.005) or relative (p=2%%); repeat for several: the "
+                          "production ends when all are reached, between --min-strain "
+                          "and --max-strain")
+    acc.add_argument("--min-strain", type=_number, default=None,
+                     help="with --target: the shortest production strain (None: 0)")
+    acc.add_argument("--max-strain", type=_number, default=None,
+                     help="with --target: the longest production strain (None: --strain)")
+    acc.add_argument("--check-every", type=_number, default=None, metavar="STRAIN",
+                     help="with --warmup auto or --target: strain between checks, "
+                          "rounded to whole samples (None: "
+                          f"{run_module.CHECK_INTERVAL:g})")
     run.add_argument("--measure", default="all",
                      help=f"comma-separated measurement groups: {', '.join(GROUPS)} "
                           f"or all")
@@ -272,6 +302,7 @@ class _Progress:
         self.began = time.monotonic()
         self.last = -math.inf
         self.open = False
+        self.phase = None
 
     def elapsed(self):
         return time.monotonic() - self.began
@@ -283,7 +314,15 @@ class _Progress:
         now = time.monotonic()
         done = step >= total
         if self.lines:
-            warmup_done = phase == "warm-up" and step == self.schedule.warmup_steps
+            # the warm-up ends at the fixed schedule's step, or (--warmup auto)
+            # where the first chunk of production follows a warm-up chunk
+            previous, self.phase = self.phase, phase
+            warmup_done = phase == "warm-up" and step == self.schedule.warmup_steps \
+                and self.spec.warmup == "fixed"
+            if phase == "production" and previous == "warm-up" \
+                    and self.spec.warmup == "auto":
+                self.write(f"warm-up done: decided at strain {strain:.6g} (step "
+                           f"{step}); production goes on")
             if not (done or warmup_done or now - self.last >= self.every):
                 return
             self.last = now
@@ -321,7 +360,8 @@ class _Progress:
             origin = f"started from the final configuration of {self.init_from}"
         else:
             origin = "fresh start"
-        self.write(f"start: scene {scene}; run {spec}; {total} steps planned "
+        planned = "steps planned" if self.spec.fixed_strains else "steps at most"
+        self.write(f"start: scene {scene}; run {spec}; {total} {planned} "
                    f"({schedule.warmup_steps} warm-up, {schedule.production_steps} "
                    f"production: {schedule.samples} samples, one every "
                    f"{_steps(schedule.sample_steps)}); {origin}; "
@@ -360,6 +400,62 @@ def _duration(seconds):
     return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
+def parse_target(text):
+    """``NAME=ERR`` (absolute) or ``NAME=PCT%`` (relative) as a
+    ``timeseries.stopping.Target``; ``ValueError`` (one line) if malformed."""
+    from timeseries.stopping import Target
+
+    name, sep, value = text.partition("=")
+    name, value = name.strip(), value.strip()
+    relative = value.endswith("%")
+    number = value[:-1] if relative else value
+    try:
+        number = float(number)
+    except ValueError:
+        number = None
+    if not sep or not name or number is None:
+        raise ValueError(f"--target {text!r}: expected NAME=ERROR or NAME=PERCENT%")
+    try:
+        if relative:
+            return Target(name, relative=number / 100.0)
+        return Target(name, error=number)
+    except ValueError as error:
+        raise ValueError(f"--target {text!r}: {error}") from None
+
+
+def _accuracy_options(args, run):
+    """The ``RunSpec`` fields of the accuracy rules from the options; an
+    option of a rule that is not on is refused (``RunError``)."""
+    fields = {"warmup": args.warmup}
+    auto = {"--warmup-min-strain": ("warmup_min_strain", args.warmup_min_strain),
+            "--warmup-max-strain": ("warmup_max_strain", args.warmup_max_strain)}
+    production = {"--min-strain": ("min_strain", args.min_strain),
+                  "--max-strain": ("max_strain", args.max_strain)}
+    for options, on, needs in ((auto, args.warmup == "auto", "--warmup auto"),
+                               (production, bool(args.target), "--target")):
+        for option, (field, value) in options.items():
+            if value is None:
+                continue
+            if not on:
+                raise run.RunError(f"{option} needs {needs}")
+            fields[field] = value
+    if args.warmup_observables is not None:
+        if args.warmup != "auto":
+            raise run.RunError("--warmup-observables needs --warmup auto")
+        fields["warmup_observables"] = tuple(
+            name.strip() for name in args.warmup_observables.split(",") if name.strip())
+    if args.check_every is not None:
+        if args.warmup != "auto" and not args.target:
+            raise run.RunError("--check-every needs --warmup auto or --target")
+        fields["check_interval"] = args.check_every
+    if args.target:
+        try:
+            fields["targets"] = tuple(parse_target(text) for text in args.target)
+        except ValueError as error:
+            raise run.RunError(str(error)) from None
+    return fields
+
+
 def _run_run(args):
     from . import run
 
@@ -370,7 +466,8 @@ def _run_run(args):
     spec = run.RunSpec(warmup_strain=args.warmup_strain, strain=args.strain,
                        sample_interval=args.sample_interval, measure=args.measure,
                        checkpoint_every_seconds=args.checkpoint_every,
-                       checkpoint_every_strain=args.checkpoint_every_strain)
+                       checkpoint_every_strain=args.checkpoint_every_strain,
+                       **_accuracy_options(args, run))
     if args.init_from is not None and not os.path.isfile(args.init_from):
         raise run.RunError(f"--init-from {args.init_from}: no such file")
     if args.resume_from is not None and not os.path.isfile(args.resume_from):
@@ -405,8 +502,15 @@ def _run_run(args):
         total = outcome.attrs["wall_time"]
         sessions = f" ({_duration(total)} in all {outcome.attrs['resumes'] + 1} " \
                    f"sessions)" if outcome.attrs["resumes"] else ""
+        a = outcome.attrs
+        rules = ""
+        if "stop_reason" in a:
+            rules = (f"; warm-up: {a['warmup_reason']} (strain "
+                     f"{a['warmup_discarded_strain']:.6g} discarded), production: "
+                     f"{a['stop_reason']} after strain "
+                     f"{a['production_steps'] * a['gammadot'] * a['dt']:.6g}")
         log(f"end: complete, wall time {_duration(progress.elapsed())}{sessions}, "
-            f"wrote {outcome.out}" + (": " + ", ".join(parts) if parts else ""))
+            f"wrote {outcome.out}{rules}" + (": " + ", ".join(parts) if parts else ""))
     return 0
 
 

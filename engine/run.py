@@ -91,6 +91,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from timeseries import equilibration, stopping
+
 from . import checkpoint as ckpt
 from . import measure, output
 from .scene import Scene
@@ -104,6 +106,13 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 #: Exit status: the run stopped with a numerical instability (dt too large).
 EXIT_UNSTABLE = 3
+
+#: Warm-up rules (``RunSpec.warmup``).
+WARMUP_RULES = ("fixed", "auto")
+#: Series whose steady state ends an automatic warm-up, by default.
+WARMUP_OBSERVABLES = ("p", "sigma")
+#: Strain between checks of the accuracy rules, by default.
+CHECK_INTERVAL = 0.1
 
 #: Wall time a chunk of steps aims at (progress, wall-time checks).
 CHUNK_SECONDS = 0.5
@@ -126,8 +135,21 @@ class RunSpec:
         measure: measurement groups (``engine.measure.GROUPS``; default all).
         checkpoint_every_seconds: wall time between checkpoints (inf: none).
         checkpoint_every_strain: strain between checkpoints (inf: none).
+        warmup: ``"fixed"`` (``warmup_strain``) or ``"auto"``: the warm-up
+            ends at the steady state detected by ``timeseries.equilibration``
+            (MSER-5 and Geweke's drift test) on ``warmup_observables``, between
+            ``warmup_min_strain`` and ``warmup_max_strain`` (None:
+            ``warmup_strain``).
+        targets: target errors (``timeseries.stopping.Target`` of summary
+            values, ``engine.measure.SUMMARY``); with targets the production
+            ends when all are reached (``timeseries.stopping``), between
+            ``min_strain`` and ``max_strain`` (None: ``strain``).
+        check_interval: strain between two checks of these rules (rounded to
+            whole samples).
 
-    Only the first four determine the result (``identity``).
+    All but the checkpoint intervals determine the result (``identity``);
+    the fields of the accuracy rules enter it only where they are used, so
+    a run with fixed strains has the identity it always had.
     """
 
     warmup_strain: float = 1.0
@@ -136,10 +158,24 @@ class RunSpec:
     measure: tuple = measure.GROUPS
     checkpoint_every_seconds: float = 600.0
     checkpoint_every_strain: float = math.inf
+    warmup: str = "fixed"
+    warmup_min_strain: float = 0.0
+    warmup_max_strain: float = None
+    warmup_observables: tuple = WARMUP_OBSERVABLES
+    targets: tuple = ()
+    min_strain: float = 0.0
+    max_strain: float = None
+    check_interval: float = CHECK_INTERVAL
 
     def __post_init__(self):
+        if self.warmup_max_strain is None:
+            object.__setattr__(self, "warmup_max_strain", self.warmup_strain)
+        if self.max_strain is None:
+            object.__setattr__(self, "max_strain", self.strain)
         for name in ("warmup_strain", "strain", "sample_interval",
-                     "checkpoint_every_seconds", "checkpoint_every_strain"):
+                     "checkpoint_every_seconds", "checkpoint_every_strain",
+                     "warmup_min_strain", "warmup_max_strain", "min_strain",
+                     "max_strain", "check_interval"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or math.isnan(value):
@@ -161,21 +197,101 @@ class RunSpec:
             object.__setattr__(self, "measure", measure.normalise_groups(self.measure))
         except ValueError as error:
             raise RunError(f"run: {error}") from None
+        self._check_accuracy_rules()
+
+    def _check_accuracy_rules(self):
+        if self.warmup not in WARMUP_RULES:
+            raise RunError(f"run: warmup = {self.warmup!r} must be one of "
+                           f"{', '.join(WARMUP_RULES)}")
+        if self.warmup == "auto":
+            if not 0.0 <= self.warmup_min_strain <= self.warmup_max_strain < math.inf \
+                    or self.warmup_max_strain <= 0.0:
+                raise RunError(f"run: the warm-up strains need 0 <= warmup_min_strain = "
+                               f"{self.warmup_min_strain:g} <= warmup_max_strain = "
+                               f"{self.warmup_max_strain:g}, finite and > 0")
+            if self.sample_interval > self.warmup_max_strain:
+                raise RunError(f"run: sample_interval = {self.sample_interval:g} must "
+                               f"not exceed warmup_max_strain = "
+                               f"{self.warmup_max_strain:g} (the warm-up is sampled)")
+            names = tuple(self.warmup_observables)
+            scalar = [name for name, (group, shape, *_) in measure.SERIES.items()
+                      if group in self.measure and shape == ()]
+            bad = [name for name in names if name not in scalar]
+            if not names or bad:
+                raise RunError(f"run: warm-up observable {bad[0] if bad else '(none)'!r} "
+                               f"is not a scalar series this run measures: choose from "
+                               f"{', '.join(scalar)}")
+            object.__setattr__(self, "warmup_observables", names)
+        targets = tuple(self.targets)
+        object.__setattr__(self, "targets", targets)
+        if targets:
+            try:
+                stopping.StoppingRule(targets, self.min_strain, self.max_strain)
+            except ValueError as error:
+                raise RunError(f"run: {error}") from None
+            known = measure.summary_names(self.measure)
+            for target in targets:
+                if target.name not in known:
+                    raise RunError(f"run: target {target.name!r} is not a summary value "
+                                   f"this run measures: choose from {', '.join(known)}")
+            if self.sample_interval > self.max_strain:
+                raise RunError(f"run: sample_interval = {self.sample_interval:g} must "
+                               f"not exceed max_strain = {self.max_strain:g}")
+        if not (0.0 < self.check_interval < math.inf):
+            raise RunError(f"run: check_interval = {self.check_interval:g} must be > 0 "
+                           f"and finite")
+
+    @property
+    def fixed_strains(self):
+        """Whether both phases have fixed lengths (no accuracy rule)."""
+        return self.warmup == "fixed" and not self.targets
 
     def identity(self):
         """The fields that determine the result (JSON-able)."""
-        return {"warmup_strain": self.warmup_strain, "strain": self.strain,
-                "sample_interval": self.sample_interval, "measure": list(self.measure)}
+        out = {"warmup_strain": self.warmup_strain, "strain": self.strain,
+               "sample_interval": self.sample_interval, "measure": list(self.measure)}
+        if self.warmup == "auto":
+            out.update(warmup="auto", warmup_min_strain=self.warmup_min_strain,
+                       warmup_max_strain=self.warmup_max_strain,
+                       warmup_observables=list(self.warmup_observables))
+        if self.targets:
+            out.update(targets=[[t.name, "error" if t.error is not None else "relative",
+                                 t.error if t.error is not None else t.relative]
+                                for t in self.targets],
+                       min_strain=self.min_strain, max_strain=self.max_strain)
+        if not self.fixed_strains:
+            out["check_interval"] = self.check_interval
+        return out
+
+    def targets_text(self):
+        """The targets as ``name=error`` or ``name=percent%``, comma-separated."""
+        return ",".join(f"{t.name}={t.error:g}" if t.error is not None
+                        else f"{t.name}={100.0 * t.relative:g}%" for t in self.targets)
 
 
 @dataclasses.dataclass(frozen=True)
 class Schedule:
     """Whole-step schedule of a run (module docstring)."""
 
-    warmup_steps: int
+    warmup_steps: int  # with warmup "auto": the longest warm-up
     sample_steps: int
-    samples: int
+    samples: int  # with targets: the most production samples
     checkpoint_steps: int  # 0: no strain checkpoints
+    sample_from: int = None  # samples at sample_from + k sample_steps, k >= 1
+    check_samples: int = 1  # samples between checks of the accuracy rules
+
+    def __post_init__(self):
+        if self.sample_from is None:
+            object.__setattr__(self, "sample_from", self.warmup_steps)
+
+    def sample_due(self, step):
+        """Whether a sample is taken at ``step``."""
+        return step > self.sample_from \
+            and (step - self.sample_from) % self.sample_steps == 0
+
+    def samples_before(self, step):
+        """The number of samples taken up to and including ``step``."""
+        return max(0, step - self.sample_from) // self.sample_steps
 
     @property
     def production_steps(self):
@@ -190,14 +306,28 @@ class Schedule:
         if scene.gammadot <= 0.0:
             raise RunError("run: a run is specified by strain and needs gammadot > 0")
         per_step = scene.gammadot * scene.dt
-        warmup = int(math.ceil(spec.warmup_strain / per_step - 1e-9)) \
-            if spec.warmup_strain > 0 else 0
         sample = max(1, int(round(spec.sample_interval / per_step)))
-        samples = max(1, int(math.ceil(spec.strain / (sample * per_step) - 1e-9)))
         every = 0
         if math.isfinite(spec.checkpoint_every_strain):
             every = max(1, int(round(spec.checkpoint_every_strain / per_step)))
-        return cls(warmup, sample, samples, every)
+        if spec.fixed_strains:
+            warmup = int(math.ceil(spec.warmup_strain / per_step - 1e-9)) \
+                if spec.warmup_strain > 0 else 0
+            samples = max(1, int(math.ceil(spec.strain / (sample * per_step) - 1e-9)))
+            return cls(warmup, sample, samples, every)
+        check = max(1, int(round(spec.check_interval / (sample * per_step))))
+        if spec.warmup == "auto":
+            # sampled from the start, the longest warm-up ends on a sample
+            warmup = sample * max(1, int(math.ceil(
+                spec.warmup_max_strain / (sample * per_step) - 1e-9)))
+            sample_from = 0
+        else:
+            warmup = int(math.ceil(spec.warmup_strain / per_step - 1e-9)) \
+                if spec.warmup_strain > 0 else 0
+            sample_from = warmup
+        production = spec.max_strain if spec.targets else spec.strain
+        samples = max(1, int(math.ceil(production / (sample * per_step) - 1e-9)))
+        return cls(warmup, sample, samples, every, sample_from, check)
 
 
 @dataclasses.dataclass
@@ -394,10 +524,12 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
     sampler = measure.Sampler(scene, spec.measure)
     clock.end_preparation()
     stops = StopRequests(stop, max_wall_time, stop_after_steps, segment_end)
-    status, reason = _advance(run, FixedStrain(schedule), sampler, clock, checkpointer,
-                              stops, ProgressReport(progress, scene, schedule))
+    rule = FixedStrain(schedule) if spec.fixed_strains \
+        else AccuracyRule(scene, spec, schedule)
+    status, reason = _advance(run, rule, sampler, clock, checkpointer, stops,
+                              ProgressReport(progress, scene, schedule))
     if status == "complete":
-        return _write_run_file(run, scene, spec, clock, checkpointer, out)
+        return _write_run_file(run, rule, scene, spec, clock, checkpointer, out)
     return _conclude_early(status, reason, run, clock, checkpointer, out, log)
 
 
@@ -417,10 +549,9 @@ def _advance(run, rule, sampler, clock, checkpointer, stops, report):
             return stopped
         clock.advance(run.system, target - run.step)
         run.step = target
+        if run.schedule.sample_due(run.step):
+            clock.sample(sampler, run, rule)
         start = rule.production_start(run)
-        if start is not None and run.step > start \
-                and (run.step - start) % run.schedule.sample_steps == 0:
-            clock.sample(sampler, run)
         report.chunk_done(run, clock, warming_up=start is None or run.step <= start)
         if not rule.production_over(run) and checkpointer.due(run.step, clock):
             checkpointer.save(run, clock)
@@ -452,6 +583,142 @@ class FixedStrain:
         """Whether the run is done."""
         return run.step >= self.schedule.total_steps
 
+    def sampled(self, run):
+        """A sample was just recorded (nothing to decide)."""
+
+    def production_samples(self, run):
+        """The first sample of the production series (all are production)."""
+        return 0
+
+    def attributes(self, run):
+        """Output attributes of the rule (none: the fixed schedule says it all)."""
+        return {}
+
+
+class AccuracyRule:
+    """A warm-up that ends at the steady state and/or a production that ends
+    when target errors are reached (``RunSpec.warmup == "auto"``,
+    ``RunSpec.targets``; docs/stopping.md).
+
+    With ``warmup = "auto"`` the run is sampled from its start, every
+    ``sample_steps``; the warm-up rule (``timeseries.equilibration.WarmupRule``
+    on ``warmup_observables``) is asked after every ``check_samples``-th
+    sample and at the sample that reaches ``warmup_max_strain``. When it says
+    done, the production starts at its cut (``discard`` samples: the samples
+    after it are the production series, the ones before it are dropped) and
+    the production's own rule is asked at once. With a fixed warm-up,
+    sampling starts after it, as with ``FixedStrain``.
+
+    With targets, ``timeseries.stopping.StoppingRule`` is asked, on the
+    summary estimates of the production samples (``measure.summarise``),
+    after every ``check_samples``-th sample and at the sample that reaches
+    ``max_strain``; without targets the production ends after ``samples``
+    samples. Strains are whole steps times ``gammadot dt`` (the rules see the
+    strain since the start of the run and the production strain), so every
+    decision is a function of the samples alone: where a run is stopped,
+    chunked or resumed changes nothing.
+
+    The rule's state (``run.rule_state``: the production's first sample,
+    the warm-up decision, the end) is saved with every checkpoint.
+    """
+
+    def __init__(self, scene, spec, schedule):
+        self.scene = scene
+        self.spec = spec
+        self.schedule = schedule
+        self.per_step = scene.gammadot * scene.dt
+        self.warmup = None
+        if spec.warmup == "auto":
+            self.warmup = equilibration.WarmupRule(
+                spec.warmup_min_strain, schedule.warmup_steps * self.per_step)
+        self.stopping = None
+        if spec.targets:
+            self.stopping = stopping.StoppingRule(
+                spec.targets, spec.min_strain,
+                (schedule.samples * schedule.sample_steps) * self.per_step)
+
+    def _state(self, run):
+        if not run.rule_state:
+            run.rule_state.update(
+                first_sample=None if self.warmup is not None else 0,
+                warmup=None, over=False, stop=None)
+        return run.rule_state
+
+    def production_start(self, run):
+        """The step at which production started, or None during the warm-up."""
+        first = self._state(run)["first_sample"]
+        if first is None:
+            return None
+        return self.schedule.sample_from + first * self.schedule.sample_steps
+
+    def production_over(self, run):
+        """Whether the run is done."""
+        return self._state(run)["over"] or run.step >= self.schedule.total_steps
+
+    def production_samples(self, run):
+        """The first sample of the production series."""
+        return self._state(run)["first_sample"] or 0
+
+    def _due(self, count, last):
+        return count % self.schedule.check_samples == 0 or count >= last
+
+    def sampled(self, run):
+        """Decide, after the ``count``-th sample, whether the warm-up or the
+        production ends here."""
+        state = self._state(run)
+        count = len(run.strains)
+        if state["first_sample"] is None:
+            warm_samples = self.schedule.warmup_steps // self.schedule.sample_steps
+            if not self._due(count, warm_samples):
+                return
+            steps = self.schedule.sample_steps * np.arange(1, count + 1)
+            decision = self.warmup.decide(
+                (self.schedule.sample_from + steps) * self.per_step,
+                {name: np.asarray(run.series[name], dtype=np.float64)
+                 for name in self.spec.warmup_observables})
+            if not decision.done:
+                return
+            state["first_sample"] = int(decision.discard)
+            state["warmup"] = decision.record()
+        produced = count - state["first_sample"]
+        if self.stopping is None:
+            if produced >= self.schedule.samples:
+                state.update(over=True, stop={"stop_reason": "fixed strain"})
+            return
+        if produced < 1 or not self._due(count, state["first_sample"]
+                                         + self.schedule.samples):
+            return
+        series = {name: np.asarray(values[state["first_sample"]:], dtype=np.float64)
+                  for name, values in run.series.items()}
+        estimates = measure.summarise(series, self.scene, self.spec.measure)
+        decision = self.stopping.decide(
+            (produced * self.schedule.sample_steps) * self.per_step, produced, estimates)
+        if decision.stop:
+            state.update(over=True, stop=decision.record())
+
+    def attributes(self, run):
+        """Output attributes: the rules, why each phase ended, the errors
+        reached against the targets (docs/output.md)."""
+        state = self._state(run)
+        spec = self.spec
+        out = {"warmup_rule": "mser" if self.warmup is not None else "fixed",
+               "production_rule": "targets" if self.stopping is not None else "fixed",
+               "check_interval": spec.check_interval,
+               "check_samples": self.schedule.check_samples}
+        if self.warmup is not None:
+            out.update(warmup_min_strain=spec.warmup_min_strain,
+                       warmup_max_strain=spec.warmup_max_strain,
+                       warmup_observables=",".join(spec.warmup_observables))
+            out.update(state["warmup"] or {})
+        else:
+            out.update(warmup_reason="fixed strain", warmup_discarded_samples=0,
+                       warmup_discarded_strain=self.schedule.warmup_steps * self.per_step)
+        if self.stopping is not None:
+            out.update(targets=spec.targets_text(), min_strain=spec.min_strain,
+                       max_strain=spec.max_strain)
+        out.update(state["stop"] or {"stop_reason": "max steps"})
+        return out
+
 
 #: Cost counters summed over the sessions of a run (checkpoint ``meta``,
 #: output attributes); ``resumes`` counts the sessions after the first.
@@ -476,6 +743,7 @@ class RunState:
     counters: dict = dataclasses.field(
         default_factory=lambda: {name: 0 if name == "resumes" else 0.0
                                  for name in COUNTERS})
+    rule_state: dict = dataclasses.field(default_factory=dict)  # AccuracyRule's
 
     @classmethod
     def fresh(cls, system, schedule, names):
@@ -497,18 +765,19 @@ class RunState:
                       for name in names}
             counters = {key: meta["counters"][key] if "cpu_time" not in key
                         else meta["counters"].get(key, math.nan) for key in COUNTERS}
+            rule_state = dict(meta.get("rule_state", {}))
         except (KeyError, ValueError, TypeError) as error:
             raise ckpt.CheckpointError(
                 f"checkpoint {source} is corrupt (content: "
                 f"{' '.join(str(error).split())}); {ckpt.RESTART_HINT}") from None
-        if len(strains) != _samples_done(schedule, step) \
+        if len(strains) != schedule.samples_before(step) \
                 or any(len(series[n]) != len(strains) for n in names):
             raise ckpt.CheckpointError(f"checkpoint {source} is corrupt (series and "
                                        f"step disagree); {ckpt.RESTART_HINT}")
         counters["resumes"] += 1
         start_strain = float(system.strain - step * scene.gammadot * scene.dt)
         return cls(system, schedule, names, start_strain, step, series, strains,
-                   counters)
+                   counters, rule_state)
 
     def record(self, values):
         """Append one sample (``Sampler.sample``) taken at the current step."""
@@ -532,11 +801,11 @@ class RunState:
         sample, a strain checkpoint, the end, or a requested stop."""
         schedule, step = self.schedule, self.step
         events = [schedule.total_steps]
-        if step < schedule.warmup_steps:
-            events.append(schedule.warmup_steps)
+        if step < schedule.sample_from:
+            events.append(schedule.sample_from)
         else:
-            done = step - schedule.warmup_steps
-            events.append(schedule.warmup_steps
+            done = step - schedule.sample_from
+            events.append(schedule.sample_from
                           + (done // schedule.sample_steps + 1) * schedule.sample_steps)
         if schedule.checkpoint_steps:
             events.append((step // schedule.checkpoint_steps + 1)
@@ -544,12 +813,6 @@ class RunState:
         if requested_stop is not None and requested_stop > step:
             events.append(requested_stop)
         return min(events)
-
-
-def _samples_done(schedule, step):
-    if step <= schedule.warmup_steps:
-        return 0
-    return (step - schedule.warmup_steps) // schedule.sample_steps
 
 
 class Clock:
@@ -614,10 +877,12 @@ class Clock:
         self.longest_chunk = max(self.longest_chunk, chunk_time)
         self.session_steps += steps
 
-    def sample(self, sampler, run):
-        """Take a sample of ``run.system`` and record it, timed."""
+    def sample(self, sampler, run, rule):
+        """Take a sample of ``run.system``, record it and let ``rule``
+        decide on it, timed (the checks count as sampling time)."""
         begin = time.perf_counter()
         run.record(sampler.sample(run.system))
+        rule.sampled(run)
         self.sampling_time += time.perf_counter() - begin
 
     def since_checkpoint(self):
@@ -705,6 +970,7 @@ class Checkpointer:
                 "code_version": ckpt.code_version(), "source_hash": ckpt.source_hash(),
                 "numba_version": numba.__version__, "run_step": run.step,
                 "counters": clock.totals(run.counters, begin),
+                **({"rule_state": run.rule_state} if run.rule_state else {}),
                 "written": datetime.datetime.now(datetime.timezone.utc).isoformat()}
         ckpt.save(path or self.path, run.system.state(), run.stacked(), meta)
         clock.checkpoint_written(begin)
@@ -792,6 +1058,11 @@ def _check_request(scene, spec, out, restart, threads, max_wall_time, segment_en
     schedule = Schedule.of(scene, spec)
     if max_wall_time is not None and not (max_wall_time > 0):
         raise RunError(f"run: max_wall_time = {max_wall_time} must be > 0")
+    if segment_end is not None and not spec.fixed_strains:
+        raise RunError("run: segments (--stop-at-fraction) need fixed strains: where a "
+                       "run with --warmup auto or --target ends is not known in advance")
+    if scene.is_sphere and any(t.name == "W" for t in spec.targets):
+        raise RunError("run: target 'W' is not defined for spheres (alpha = 1)")
     if segment_end is not None and not 0 <= segment_end < schedule.total_steps:
         raise RunError(f"run: segment_end = {segment_end} must lie in [0, "
                        f"{schedule.total_steps}) (the run's steps)")
@@ -866,16 +1137,18 @@ def _conclude_early(status, reason, run, clock, checkpointer, out, log):
                    reason)
 
 
-def _write_run_file(run, scene, spec, clock, checkpointer, out):
-    """Summarise a complete run, write its run file, remove the checkpoint."""
-    series = run.stacked()
+def _write_run_file(run, rule, scene, spec, clock, checkpointer, out):
+    """Summarise a complete run (its production samples), write its run
+    file, remove the checkpoint."""
+    first = rule.production_samples(run)
+    series = {name: values[first:] for name, values in run.stacked().items()}
     strain = series.pop("strain")
     summary = measure.summarise(series, scene, spec.measure)
     counters = clock.totals(run.counters, time.perf_counter())
     loop_time = counters["stepping_time"] + counters["sampling_time"]
-    attrs = _attributes(scene, spec, run.schedule, counters,
-                        checkpointer.identity.provenance, run.start_strain,
-                        run.system.strain, loop_time)
+    attrs = _attributes(scene, spec, run, rule.production_start(run), len(strain),
+                        counters, checkpointer.identity.provenance, loop_time)
+    attrs.update(rule.attributes(run))
     summary_meta = {name: measure.SUMMARY[name][1:] for name in summary}
     series_meta = {name: measure.SERIES[name][2:4] for name in run.names}
     system = run.system
@@ -888,9 +1161,11 @@ def _write_run_file(run, scene, spec, clock, checkpointer, out):
                    attrs)
 
 
-def _attributes(scene, spec, schedule, counters, provenance, start_strain, end_strain,
+def _attributes(scene, spec, run, production_start, samples, counters, provenance,
                 loop_time):
-    steps = schedule.total_steps
+    """The global attributes of a complete run: its phases as run (a fixed
+    schedule's, or where the accuracy rules ended them), cost, provenance."""
+    schedule, steps, start_strain = run.schedule, run.step, run.start_strain
     attrs = {"title": "shearjam run: sheared bidisperse spheroids",
              "Conventions": "CF-1.8",
              "units_note": "lengths in d_s, energies in k_e, masses in m_s, times in "
@@ -902,13 +1177,13 @@ def _attributes(scene, spec, schedule, counters, provenance, start_strain, end_s
         "sample_interval": spec.sample_interval, "measure": ",".join(spec.measure),
         "checkpoint_every_seconds": spec.checkpoint_every_seconds,
         "checkpoint_every_strain": spec.checkpoint_every_strain,
-        "warmup_steps": schedule.warmup_steps, "sample_steps": schedule.sample_steps,
-        "samples": schedule.samples, "production_steps": schedule.production_steps,
+        "warmup_steps": production_start, "sample_steps": schedule.sample_steps,
+        "samples": samples, "production_steps": steps - production_start,
         "steps": steps,
         "start_strain": start_strain,
         "production_start_strain": start_strain
-        + schedule.warmup_steps * scene.gammadot * scene.dt,
-        "end_strain": end_strain,
+        + production_start * scene.gammadot * scene.dt,
+        "end_strain": run.system.strain,
         "code_version": ckpt.code_version(), "source_hash": ckpt.source_hash(),
         "numba_version": numba.__version__, "numpy_version": np.__version__,
         "python_version": platform.python_version(),
