@@ -19,6 +19,14 @@ writes nothing but errors. ``--version`` prints the package and code
 versions.
 
 With ``--stop-at-fraction``, 0 means that the run's segment is complete.
+
+Accuracy rules (docs/stopping.md): ``--warmup auto`` ends the warm-up at the
+detected steady state (between ``--warmup-min-strain`` and
+``--warmup-max-strain``), ``--target NAME=ERR`` or ``NAME=PCT%`` (repeatable)
+ends the production when every target error is reached (between
+``--min-strain`` and ``--max-strain``), checked every ``--check-every`` of
+strain; the end line then says why each phase ended. Without them the
+strains are fixed, as before.
 """
 import argparse
 import math
@@ -352,8 +360,10 @@ class _Progress:
         self.schedule = schedule = Schedule.of(self.scene, self.spec)
         scene = ", ".join(f"{name} = {_value(value)}"
                           for name, value in self.scene.as_dict().items())
-        spec = ", ".join(f"{name} = {_value(value)}"
-                         for name, value in self.spec.identity().items())
+        identity = self.spec.identity()
+        if "targets" in identity:
+            identity["targets"] = self.spec.targets_text()
+        spec = ", ".join(f"{name} = {_value(value)}" for name, value in identity.items())
         if phase == "resume":
             origin = f"resumed from a checkpoint at step {step}"
         elif self.init_from is not None:

@@ -14,6 +14,16 @@ Schedule, in whole time steps of strain ``dgamma = gammadot dt`` each:
     production   P = n S steps, n = ceil(strain / (S dgamma)) samples,
                  taken at steps W + S, W + 2 S, ..., W + n S
 
+Accuracy rules (``RunSpec.warmup = "auto"``, ``RunSpec.targets``;
+``AccuracyRule``, docs/stopping.md): with an automatic warm-up the run is
+sampled from step 0 (at S, 2 S, ...), W is the longest warm-up (``warmup_max_strain``
+rounded up to a sample) and the production starts at the steady state's cut,
+its series being the samples after it; with targets, n is the most
+production samples (``max_strain``) and the production ends at the first
+check (every ``check_interval`` of strain, in whole samples) where every
+target error is reached, after ``min_strain``. The schedule's total is then
+the longest run; the run file records the phases as run.
+
 The steps are advanced in chunks (up to the next sample, checkpoint, or
 about half a second of work); chunking does not change the trajectory, and
 measuring does not change it either (``engine.measure`` works on a copy of
@@ -563,12 +573,12 @@ class FixedStrain:
     of the schedule (``RunSpec.warmup_strain`` and ``strain``).
 
     The run loop asks this object, after every chunk of steps (every sample
-    ends a chunk), when production started and whether it is over; it never
-    reads the lengths of the phases itself. This is the seam for stopping by
-    accuracy (issue #17: a warm-up that ends when a steady state is detected,
-    a production that ends when target errors are reached, between a minimum
-    and a maximum strain): such a rule is another object with these two
-    methods, reading ``run.series``.
+    ends a chunk), when production started and whether it is over, and tells
+    it of every sample (``sampled``); it never reads the lengths of the
+    phases itself. ``AccuracyRule`` is the other rule: a warm-up that ends at
+    a detected steady state and a production that ends when target errors
+    are reached (issue #17). ``FixedStrain`` is used whenever neither is
+    asked for, so that such runs are exactly what they were before.
     """
 
     def __init__(self, schedule):
@@ -680,6 +690,9 @@ class AccuracyRule:
                 return
             state["first_sample"] = int(decision.discard)
             state["warmup"] = decision.record()
+            for name in self.spec.warmup_observables:
+                state["warmup"][f"warmup_cut_{name}"] = int(decision.truncations[name])
+                state["warmup"][f"warmup_drift_z_{name}"] = float(decision.drift_z[name])
         produced = count - state["first_sample"]
         if self.stopping is None:
             if produced >= self.schedule.samples:

@@ -53,6 +53,8 @@ def test_auto_run_stops_when_targets_are_reached(auto_run):
     assert a["stop_strain"] == pytest.approx(a["production_steps"] * per_step)
     assert a["warmup_discarded_strain"] == pytest.approx(a["warmup_steps"] * per_step)
     assert a["warmup_discarded_samples"] * a["sample_steps"] == a["warmup_steps"]
+    assert a["warmup_cut_wz"] == a["warmup_discarded_samples"]
+    assert abs(a["warmup_drift_z_wz"]) <= 2.0
     # the production series starts at the cut, and only it is summarised
     assert auto_run.strain[0] == pytest.approx(a["production_start_strain"] + 0.1)
     again = measure.summarise(auto_run.series, SCENE, AUTO.measure)
