@@ -730,6 +730,10 @@ class AccuracyRule:
             out.update(targets=spec.targets_text(), min_strain=spec.min_strain,
                        max_strain=spec.max_strain)
         out.update(state["stop"] or {"stop_reason": "max steps"})
+        # as run (the requested bounds are warmup_max_strain and max_strain)
+        start = self.production_start(run)
+        out.update(warmup_strain=start * self.per_step,
+                   production_strain=(run.step - start) * self.per_step)
         return out
 
 

@@ -50,7 +50,9 @@ def test_auto_run_stops_when_targets_are_reached(auto_run):
     assert a["steps"] == a["warmup_steps"] + a["production_steps"]
     assert a["production_steps"] == a["samples"] * a["sample_steps"]
     assert a["samples"] == len(auto_run.strain) > 0
-    assert a["stop_strain"] == pytest.approx(a["production_steps"] * per_step)
+    assert a["stop_strain"] == pytest.approx(a["production_steps"] * per_step) \
+        == pytest.approx(a["production_strain"])
+    assert a["warmup_strain"] == pytest.approx(a["warmup_steps"] * per_step)
     assert a["warmup_discarded_strain"] == pytest.approx(a["warmup_steps"] * per_step)
     assert a["warmup_discarded_samples"] * a["sample_steps"] == a["warmup_steps"]
     assert a["warmup_cut_wz"] == a["warmup_discarded_samples"]
