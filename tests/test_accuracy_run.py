@@ -217,3 +217,34 @@ def test_target_texts():
     assert parse_target(" p = 2% ") == Target("p", relative=0.02)
     spec = run.RunSpec(targets=(parse_target("p=2%"), parse_target("z=0.01")))
     assert spec.targets_text() == "p=2%,z=0.01"
+
+
+def test_command_line_run_with_wall_time_stops_ends_as_the_uninterrupted_one(
+        auto_run, tmp_path, capsys):
+    """The same run from the command line, stopped by --max-wall-time (exit
+    75) and run again until complete: the run file is the uninterrupted
+    run's, whatever the sessions' lengths."""
+    from engine.run import EXIT_RESUME
+
+    out = tmp_path / "cli.nc"
+    args = ["run"] + CLI_SCENE + [
+        "--warmup-strain", "20", "--strain", "40", "--sample-interval", "0.1",
+        "--warmup", "auto", "--warmup-observables", "wz",
+        "--target", "wz_over_gammadot=0.01", "--check-every", "1", "--quiet",
+        "--max-wall-time", "0.25", "--out", str(out)]
+    # the command line starts from a relaxed random state; the fixture does
+    # not, so compare with the same command run in one session
+    whole = tmp_path / "whole.nc"
+    assert main(args[:-4] + ["--out", str(whole)]) == 0
+    statuses = []
+    while len(statuses) < 40:
+        statuses.append(main(args))
+        if statuses[-1] != EXIT_RESUME:
+            break
+    capsys.readouterr()
+    assert statuses[-1] == 0 and len(statuses) > 1, statuses
+    a, b = output.read_run(whole), output.read_run(out)
+    assert a.attrs["stop_reason"] == b.attrs["stop_reason"]
+    assert b.attrs["resumes"] == len(statuses) - 1
+    for name in a.variables:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
