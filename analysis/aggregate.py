@@ -54,6 +54,10 @@ PROVENANCE = {
     "contact_tolerance": ("1", "tolerance of the contact solver on lambda"),
     "warmup_strain": ("1", "strain discarded as warm-up"),
     "production_strain": ("1", "strain over which the summary values are averaged"),
+    "warmup_reason": ("", "why the warm-up ended (runs with --warmup auto; empty: a "
+                          "fixed warm-up)"),
+    "stop_reason": ("", "why the production ended (runs with --target; empty: a fixed "
+                        "strain)"),
 }
 #: The table's variable naming the run file of each run; on the grid, empty
 #: where a scene was not run.
