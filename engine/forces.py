@@ -30,9 +30,9 @@ from .jit import kernel
 
 
 @kernel(inline="always")
-def pair_separation(k, pairs, config, bodies, params, spheroid):
-    """Separation of listed pair ``k`` of ``pairs`` (a ``PairList``) in
-    ``config`` (a ``Configuration``) and whether it may touch.
+def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_length,
+                    offset, spheroid):
+    """Separation of listed pair ``k`` and whether it may touch.
 
     Returns ``(rx, ry, rz, image_y, near)``: ``r = r_j - r_i`` of the
     Lees–Edwards minimum image (``box.minimum_image``), and ``near`` false
@@ -40,14 +40,17 @@ def pair_separation(k, pairs, config, bodies, params, spheroid):
     semi-major axis) do not overlap, or, for spheroids, the plane normal to
     the centre line separates it (``contact.separated_along_centre_line``).
     No branch depends on the data (``&`` on booleans), so that
-    ``screen_pairs`` has none."""
-    pos, axis = config.pos, config.axis
-    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
-    i = pairs.first[k]
-    j = pairs.partner[k]
+    ``screen_pairs`` has none.
+
+    The per-pair helpers take the arrays of the records (``engine.records``)
+    one by one, unpacked by the kernel that loops over the pairs: a record
+    field read inside the pair loop costs numba an atomic reference count
+    increment and decrement per array and pair (docs/performance.md)."""
+    i = first[k]
+    j = partner[k]
     rx, ry, rz, image_y = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2],
                                         pos[j, 0], pos[j, 1], pos[j, 2],
-                                        params.box_length, config.offset)
+                                        box_length, offset)
     reach = semi_major[i] + semi_major[j]
     near = rx * rx + ry * ry + rz * rz < reach * reach
     if spheroid:
@@ -58,25 +61,26 @@ def pair_separation(k, pairs, config, bodies, params, spheroid):
 
 
 @kernel(inline="always")
-def pair_contact(k, pairs, config, bodies, params, spheroid):
-    """Geometry of listed pair ``k`` (arguments as in ``pair_separation``).
+def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, params,
+                 offset, spheroid):
+    """Geometry of listed pair ``k`` (arguments as in ``pair_separation``;
+    ``params`` a ``records.Params``).
 
     Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
     image_y, iterations)``. Only pairs in contact (``delta < 1``) get their
     geometry: when ``pair_separation`` proves the pair apart ``delta = inf``
     and the solve is skipped, and a spheroid solve stops as soon as it proves
     ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
-    warm-start ``pairs.lam`` whenever a spheroid solve runs to convergence (an
+    warm-start ``pair_lam`` whenever a spheroid solve runs to convergence (an
     early exit keeps the old one).
     """
-    rx, ry, rz, image_y, near = pair_separation(k, pairs, config, bodies, params,
+    rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis, semi_major,
+                                                semi_minor, params.box_length, offset,
                                                 spheroid)
     if not near:
         return (np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rx, ry, rz, image_y, 0)
-    axis, pair_lam = config.axis, pairs.lam
-    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
-    i = pairs.first[k]
-    j = pairs.partner[k]
+    i = first[k]
+    j = partner[k]
     if spheroid:
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
             rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
@@ -127,13 +131,12 @@ def dissipative_force(contact_velocity, grad, elastic, params, capped):
 
 
 @kernel(inline="always")
-def contact_velocity(i, j, geometry, config, shear_velocity):
+def contact_velocity(i, j, geometry, vel, omega, shear_velocity):
     """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (docs/model.md eq. (5.10)):
     ``v_ij = v_i - v_j`` with the image shift and
     ``vR_ij = w_i x (r_C - r_i) - w_j x (r_C - r_j)``; ``geometry`` is the
-    pair's ``pair_contact`` tuple, the velocities are ``config``'s."""
+    pair's ``pair_contact`` tuple."""
     _, _, _, _, arm_x, arm_y, arm_z, rx, ry, rz, image_y, _ = geometry
-    vel, omega = config.vel, config.omega
     # arm of j: r_C - r_j = (r_C - r_i) - r
     bx = arm_x - rx
     by = arm_y - ry
@@ -150,13 +153,13 @@ def contact_velocity(i, j, geometry, config, shear_velocity):
 
 
 @kernel(inline="always")
-def contact_force_torques(i, j, geometry, config, shear_velocity, params, capped):
+def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, capped):
     """Force on ``i`` and torques on ``i`` and ``j`` of a pair in contact, from
-    its geometry (``pair_contact``) and the velocities of ``config``. Returns
+    its geometry (``pair_contact``) and the velocities. Returns
     ``(fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz)``."""
     delta, gx, gy, gz, ax, ay, az, rx, ry, rz, _, _ = geometry
     elastic = -params.k_e * (1.0 - delta)
-    tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, config, shear_velocity)
+    tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega, shear_velocity)
     dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz), elastic,
                                    params, capped)
     fx = elastic * gx + dx
@@ -219,13 +222,18 @@ def screen_pairs(start, end, pairs, config, bodies, params, scratch, spheroid):
     result: the pairs it drops are those ``pair_contact`` would reject
     (tested). Pairs that cross thread blocks are not screened (it gained
     nothing there)."""
-    partner, touching, candidates = pairs.partner, scratch.touching, scratch.candidates
+    first, partner, touching, candidates = (pairs.first, pairs.partner, scratch.touching,
+                                            scratch.candidates)
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    box_length = params.box_length
     lo = pairs.row_start[start]
     hi = pairs.row_start[end]
     count = lo
     for k in range(lo, hi):
         own = partner[k] < end
-        near = pair_separation(k, pairs, config, bodies, params, spheroid)[4]
+        near = pair_separation(k, first, partner, pos, axis, semi_major, semi_minor,
+                               box_length, offset, spheroid)[4]
         keep = (own & near) | ((not own) & touching[k])
         candidates[count] = k
         count += keep
@@ -268,7 +276,10 @@ def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid
     crossing, touching = scratch.crossing, scratch.touching
     pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
                                                 scratch.pair_torque_j)
-    first, partner = pairs.first, pairs.partner
+    first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
     shares = scratch.bounds.shape[0] - 1
     shear_velocity = params.gammadot * params.box_length
     count = crossing.shape[0]
@@ -276,13 +287,14 @@ def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid
     for run_start in range(share * PAIR_RUN, count, shares * PAIR_RUN):
         for m in range(run_start, min(count, run_start + PAIR_RUN)):
             k = crossing[m]
-            geometry = pair_contact(k, pairs, config, bodies, params, spheroid)
+            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                    pair_lam, params, offset, spheroid)
             delta = geometry[0]
             iterations_total += geometry[11]
             touching[k] = delta < 1.0
             if delta < 1.0:
                 fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                    first[k], partner[k], geometry, config, shear_velocity, params,
+                    first[k], partner[k], geometry, vel, omega, shear_velocity, params,
                     capped)
                 pair_force[k, 0] = fx
                 pair_force[k, 1] = fy
@@ -334,6 +346,9 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
     pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
                                                 scratch.pair_torque_j)
     force, torque = config.force, config.torque
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
     # The bounds are read here, not passed in as two integers: that made
     # numba's code for the pair loop much slower (docs/performance.md).
     start = scratch.bounds[block]
@@ -380,11 +395,12 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
                 torque[i, 1] += pair_torque_i[k, 1]
                 torque[i, 2] += pair_torque_i[k, 2]
             continue
-        geometry = pair_contact(k, pairs, config, bodies, params, spheroid)
+        geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                pair_lam, params, offset, spheroid)
         iterations_total += geometry[11]
         if geometry[0] < 1.0:
             fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                i, j, geometry, config, shear_velocity, params, capped)
+                i, j, geometry, vel, omega, shear_velocity, params, capped)
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
@@ -419,10 +435,14 @@ def elastic_energy(pairs, config, bodies, params, spheroid):
     number of contacts (updates ``pairs.lam``: pass a copy)."""
     spheroid = literally(spheroid)
     k_e = params.k_e
+    first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
     energy = 0.0
     contacts = 0
-    for k in range(pairs.first.shape[0]):
-        delta = pair_contact(k, pairs, config, bodies, params, spheroid)[0]
+    for k in range(first.shape[0]):
+        delta = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                             params, offset, spheroid)[0]
         if delta < 1.0:
             energy += 0.5 * k_e * (1.0 - delta) ** 2
             contacts += 1

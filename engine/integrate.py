@@ -101,28 +101,26 @@ def body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial,
 
 
 @kernel(inline="always")
-def body_frame_start(i, q, config, bodies):
+def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
     """Body-frame angular velocity ``w~`` of particle ``i`` (orientation
-    ``q``) of ``config`` and its rate from Euler's equations under the lab
-    torque."""
-    omega, torque = config.omega, config.torque
+    ``q``) and its rate from Euler's equations under the lab torque. (The
+    per-particle helpers take arrays, not records: see
+    ``forces.pair_separation``.)"""
     wx, wy, wz = rotate_to_body(q, omega[i, 0], omega[i, 1], omega[i, 2])
     tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
-    ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz,
-                                           bodies.inertia_axial[i],
-                                           bodies.inertia_transverse[i])
+    ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial[i],
+                                           inertia_transverse[i])
     return wx, wy, wz, ax, ay, az
 
 
 @kernel(inline="always")
-def predict_spin(i, q, spin, spin_rate, dt, scratch):
+def predict_spin(i, q, spin, spin_rate, dt, spin_end, omega_p):
     """Euler prediction ``w~ + dt dw~/dt`` of the body-frame angular velocity
     (``spin``, rate ``spin_rate``: 3-tuples) at the end of the step (into
-    ``scratch.spin_end``) and its lab-frame value at the orientation ``q``
-    (into ``scratch.omega_p``)."""
+    ``spin_end``, ``Scratch.spin_end``) and its lab-frame value at the
+    orientation ``q`` (into ``omega_p``)."""
     wx, wy, wz = spin
     ax, ay, az = spin_rate
-    spin_end, omega_p = scratch.spin_end, scratch.omega_p
     px = wx + dt * ax
     py = wy + dt * ay
     pz = wz + dt * az
@@ -153,7 +151,9 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
     pos_p, vel_p, omega_p = predicted.pos, predicted.vel, predicted.omega
     quat_p, axis_p = predicted.quat, predicted.axis
     spin, spin_rate, quat_rate = scratch.spin, scratch.spin_rate, scratch.quat_rate
-    mass, inertia_axial = bodies.mass, bodies.inertia_axial
+    spin_end = scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
     dt = params.dt
     for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
         inv_m = 1.0 / mass[i]
@@ -162,7 +162,8 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
             vel_p[i, d] = vel[i, d] + dt * force[i, d] * inv_m
         if spheroid:
             q = quat[i]
-            wx, wy, wz, ax, ay, az = body_frame_start(i, q, now, bodies)
+            wx, wy, wz, ax, ay, az = body_frame_start(i, q, omega, torque, inertia_axial,
+                                                      inertia_transverse)
             q0, q1, q2, q3 = quaternion_rate(q, wx, wy, wz)
             spin[i, 0] = wx
             spin[i, 1] = wy
@@ -181,7 +182,7 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
             qp[3] = q[3] + dt * q3
             normalise(qp)
             set_symmetry_axis(i, qp, axis_p)
-            predict_spin(i, qp, (wx, wy, wz), (ax, ay, az), dt, scratch)
+            predict_spin(i, qp, (wx, wy, wz), (ax, ay, az), dt, spin_end, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):
@@ -256,8 +257,9 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
     pos, vel, omega, quat, axis = now.pos, now.vel, now.omega, now.quat, now.axis
     force, torque = now.force, now.torque
     vel_p, omega_p = predicted.vel, predicted.omega
-    spin = scratch.spin
-    mass, inertia_axial = bodies.mass, bodies.inertia_axial
+    spin, spin_end = scratch.spin, scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
     strain_since_build = predicted.strain
     dt = params.dt
     half = 0.5 * dt
@@ -273,7 +275,8 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
                                                               strain_since_build))
         if spheroid:
             q = quat[i]
-            wx, wy, wz, ax, ay, az = body_frame_start(i, q, now, bodies)
+            wx, wy, wz, ax, ay, az = body_frame_start(i, q, omega, torque, inertia_axial,
+                                                      inertia_transverse)
             hx = wx + half * ax
             hy = wy + half * ay
             hz = wz + half * az
@@ -282,7 +285,7 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
             spin[i, 2] = hz
             rotate_by_body_angle(q, dt * hx, dt * hy, dt * hz)
             set_symmetry_axis(i, q, axis)
-            predict_spin(i, q, (wx, wy, wz), (ax, ay, az), dt, scratch)
+            predict_spin(i, q, (wx, wy, wz), (ax, ay, az), dt, spin_end, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):

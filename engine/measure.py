@@ -92,14 +92,18 @@ def pair_rows(pairs, config, bodies, params, rows, spheroid, capped, stress, con
     one compiled variant per combination, unused branches removed."""
     spheroid, capped = literally(spheroid), literally(capped)
     stress, contacts, energy = literally(stress), literally(contacts), literally(energy)
-    row_start, partner = pairs.row_start, pairs.partner
+    row_start, first, partner, pair_lam = pairs.row_start, pairs.first, pairs.partner, pairs.lam
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
     k_e = params.k_e
     shear_velocity = params.gammadot * params.box_length
     for i in nb.prange(row_start.shape[0] - 1):
         for c in range(PAIR_COLUMNS):
             rows[i, c] = 0.0
         for k in range(row_start[i], row_start[i + 1]):
-            geometry = pair_contact(k, pairs, config, bodies, params, spheroid)
+            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                    pair_lam, params, offset, spheroid)
             (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = geometry
             if delta >= 1.0:
                 continue
@@ -107,7 +111,7 @@ def pair_rows(pairs, config, bodies, params, rows, spheroid, capped, stress, con
             if energy:
                 rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
             if stress or contacts:
-                tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, config,
+                tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega,
                                                           shear_velocity)
                 elastic = -k_e * (1.0 - delta)
                 dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz),

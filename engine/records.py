@@ -9,6 +9,10 @@ arrays used to come in are one record now). Units: lengths in ``d_s`` (the
 sphere diameter), times in ``t0``, forces in ``k_e / d_s`` (docs/model.md).
 ``N`` is the number of particles, ``P`` the number of listed pairs.
 
+Kernels unpack the records they take before their loops: a field read inside
+a loop costs an atomic reference count per array and iteration, so the
+helpers called per pair or per particle take arrays (docs/engine.md).
+
 What is *not* a record: the scene's flags (``spheroid``, ``capped``, ``heun``,
 the measured groups). numba removes the branches of a flag only when the flag
 is a literal argument of the kernel (``numba.literally``); a flag read from a

@@ -7,7 +7,8 @@ function of ``engine/*.py`` decorated with ``kernel``, ``njit`` or ``jit``
 (bare or called with options) may take at most ``MAX_DATA_ARGUMENTS``
 besides the scene's literal flags (``FLAGS``), and ``MAX_ARGUMENTS`` in all,
 except the scalar contact geometry of ``engine/contact.py`` listed in
-``SCALAR_GEOMETRY``.
+``SCALAR_GEOMETRY`` and the two per-pair helpers of ``PER_PAIR_HELPERS``,
+each with a bound of its own so that none can grow.
 """
 import ast
 from pathlib import Path
@@ -33,6 +34,13 @@ SCALAR_GEOMETRY = {"spheroid_contact", "_contact_function_curvature",
                    "_contact_function_value", "_contact_function_slope",
                    "separated_along_centre_line", "_solve_shape_system"}
 MAX_SCALAR_GEOMETRY_ARGUMENTS = 16
+
+#: Inline helpers called once per listed pair inside the pair loops: they
+#: take the arrays of the records one by one, because a record field read
+#: in the pair loop costs an atomic reference count per array and pair
+#: (alpha = 1.02 ran 43 % slower on one thread; docs/performance.md).
+PER_PAIR_HELPERS = {"pair_separation", "pair_contact"}
+MAX_PER_PAIR_ARGUMENTS = 11
 
 DECORATORS = {"kernel", "njit", "jit"}
 
@@ -71,6 +79,10 @@ def test_kernel_takes_few_arguments(where, name, arguments):
     if name in SCALAR_GEOMETRY:
         assert where == "contact.py"
         assert len(arguments) <= MAX_SCALAR_GEOMETRY_ARGUMENTS
+        return
+    if name in PER_PAIR_HELPERS:
+        assert where == "forces.py"
+        assert len(arguments) <= MAX_PER_PAIR_ARGUMENTS
         return
     data = [a for a in arguments if a not in FLAGS]
     assert len(data) <= MAX_DATA_ARGUMENTS, (
