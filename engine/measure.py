@@ -39,7 +39,7 @@ called):
 
 Why these sums: every summary value of docs/model.md, section 5 is a smooth function of the
 time averages of them (ratios of averaged rms values, fractions of averaged
-contact sums), which ``analysis.statistics`` turns into a value and an error.
+contact sums), which ``timeseries.errors`` turns into a value and an error.
 
 The kernels are deterministic and independent of the thread count: pair terms
 are accumulated per first particle in a fixed order, then summed serially.
@@ -380,7 +380,7 @@ def summary_names(groups):
 
 
 def summarise(series, scene, groups):
-    """Summary values with errors from the time series (``analysis.statistics``).
+    """Summary values with errors from the time series (``timeseries.errors``).
 
     ``series`` maps series names to arrays with the sample index first.
     Returns ``{name: (value, error, block_size, reliable)}``. Every value is a
