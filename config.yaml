@@ -85,12 +85,16 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
-    # The cost-accuracy study (`snakemake cost`): a few CPU minutes.
+    # The cost-accuracy study (`snakemake cost`): about ten CPU minutes.
+    # 4 replicas of strain 8 (in standard strains 1): the deviation's error is
+    # sqrt(2 / 32) = 0.25 sigma_std, so a systematic error of 0.5 sigma_std
+    # is resolved at two errors (docs/cost-study.md).
     cost:
       alpha: 1.02
       gammadot: 1.0e-2
       warmup_strain: 0.5
       sample_interval: 0.01
+      replicas: 4
       reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
                   N: 256}
       vary:

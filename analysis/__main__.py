@@ -4,7 +4,7 @@
     python -m analysis extrapolate RUNS.nc OUT.nc
     python -m analysis phi-j --alpha A [--configured-json J] --out OUT.nc RUN.nc ...
     python -m analysis merge-phi-j OUT.nc PHI_J.nc ...
-    python -m analysis cost-table --plan JSON --reference REF.nc --standard-strain S \
+    python -m analysis cost-table --plan JSON --reference REF.nc [REF2.nc ...] --standard-strain S \
         [--current JSON] --csv OUT.csv [--summary OUT.md]
     python -m analysis record-unstable --log RUN.log --out RUN.nc
     python -m analysis engine-speed BENCH.jsonl --command C --machine M --out SPEED.yaml
@@ -220,8 +220,9 @@ def main(argv=None):
     p.set_defaults(handler=_merge_phi_j)
     p = sub.add_parser("cost-table", help="the cost-accuracy study's table and summary")
     p.add_argument("--plan", required=True,
-                   help="JSON list of {series, value, path, settings}")
-    p.add_argument("--reference", required=True, help="the reference run file")
+                   help="JSON list of {series, value, paths, settings}")
+    p.add_argument("--reference", required=True, nargs="+",
+                   help="the reference run file (its replicas: several)")
     p.add_argument("--standard-strain", type=float, required=True,
                    help="production strain of the scale's standard runs")
     p.add_argument("--current", default=None,

@@ -341,47 +341,62 @@ def record_unstable(log_path, out, settings=None, command=None):
 def cost_table(plan, reference, standard_strain, current=None):
     """The study's table (a ``pandas.DataFrame``).
 
-    ``plan``: entries ``{"series", "value", "path", "settings"}`` (settings:
-    ``dt, integrator, contact_tolerance, strain, N``, used for unstable
-    runs); ``reference``: path of the reference run; ``standard_strain``: the
-    production strain of the scale's standard runs; ``current``: the scale's
-    defaults ``{dt, integrator, contact_tolerance}`` (or None).
+    ``plan``: entries ``{"series", "value", "paths", "settings"}``
+    (``paths``: the setting's independent replicas, one run file each, or
+    ``path`` for one; settings: ``dt, integrator, contact_tolerance, strain,
+    N``, used for unstable runs); ``reference``: the reference run's path or
+    the paths of its replicas; ``standard_strain``: the production strain of
+    the scale's standard runs; ``current``: the scale's defaults ``{dt,
+    integrator, contact_tolerance}`` (or None).
 
     One row per entry plus a ``reference`` row and a ``standard`` row (kind
     ``threshold``: ``<name>_error`` is the statistical error of a standard
-    run, ``standard_errors``). Per observable: the value and ``_err``, the
-    deviation ``_dev = x - x_ref`` with ``_dev_err = sqrt(err^2 +
-    err_ref^2)`` (0 and 0 for the reference run itself), ``_error`` (``|dev|``
+    run, ``standard_errors``). A row's replicas are combined
+    (``combine_replicas``): the value is their mean, ``_err`` its error from
+    the runs' own errors, ``_run_err`` the error of one run (their rms),
+    ``_spread_err`` the error of the mean from the replicas' spread (a check
+    on ``_err``; NaN for one replica), ``replicas`` how many. Per observable:
+    the deviation ``_dev = x - x_ref`` with ``_dev_err = sqrt(err^2 +
+    err_ref^2)`` (0 and 0 for the reference's own runs), ``_error`` (``|dev|``
     in systematic series, ``err`` in the statistical one), ``_ratio`` =
-    ``_error`` over the standard run's statistical error, and for the
+    ``_error`` over the standard run's statistical error ``sigma`` (and
+    ``_dev_err_ratio`` = ``dev_err / sigma``), for the
     systematic series ``_sys = sqrt(max(0, dev^2 - dev_err^2))`` (the
-    estimated systematic error) and ``_sys_ratio``. ``within`` says whether
-    (for the systematic series) every observable's ``_sys`` stays below the
-    standard run's statistical error; ``resolved`` whether every
-    ``_dev_err`` does (else the comparison is limited by noise). The combined error assumes independent runs; runs from
-    the same initial state stay correlated for a while, so for them it is an
-    upper bound on the noise of the deviation. ``default`` marks the rows
-    that hold the current defaults (``default_rows``; none without
-    ``current``)."""
+    estimated systematic error) and ``_sys_ratio``, and ``_verdict``
+    (``verdict``): ``within`` when ``|dev| + 2 dev_err <= sigma``,
+    ``outside`` when ``|dev| - 2 dev_err > sigma``, else ``unresolved``. A
+    setting's ``verdict`` is ``unstable`` for an unstable run, else
+    ``outside`` if any observable is, else ``unresolved`` if any is, else
+    ``within`` (the reference: ``within``; the strain series and the
+    threshold: empty). ``within`` is ``verdict == "within"`` (confidently
+    within: what ``recommend`` takes). The combined error assumes independent
+    runs; a setting's replica ``k`` starts from the same initial state as the
+    reference's replica ``k`` (same seed), so their deviations stay
+    correlated for a while and ``dev_err`` is an upper bound on the noise.
+    ``default`` marks the rows that hold the current defaults
+    (``default_rows``; none without ``current``)."""
     import pandas as pd
 
-    ref = read_cost_run(reference)
+    reference_paths = _paths(reference)
+    ref = combine_replicas([read_cost_run(path) for path in reference_paths])
     if ref["status"] != "ok":
-        raise CostError(f"cost: the reference run {reference} is not usable "
-                        f"({ref['message']})")
-    rows = [_row("reference", "reference", "", reference, ref, ref, same=True)]
+        raise CostError(f"cost: the reference run {', '.join(reference_paths)} is not "
+                        f"usable ({ref['message']})")
+    same_as_reference = {Path(path).resolve() for path in reference_paths}
+    rows = [_row("reference", "reference", "", reference_paths, ref, ref, same=True)]
     for entry in plan:
         series = entry["series"]
         if series not in SERIES:
             raise CostError(f"cost: unknown series {series!r} (one of {', '.join(SERIES)})")
-        record = read_cost_run(entry["path"])
+        paths = _paths(entry.get("paths", entry.get("path")))
+        record = combine_replicas([read_cost_run(path) for path in paths])
         for key, value in (entry.get("settings") or {}).items():
             name = "production_strain" if key == "strain" else key
             if record["status"] != "ok" or name not in record:
                 record[name] = value
         kind = "systematic" if series in SYSTEMATIC else "statistical"
-        same = Path(entry["path"]).resolve() == Path(reference).resolve()
-        rows.append(_row(series, kind, entry["value"], entry["path"], record, ref, same))
+        same = {Path(path).resolve() for path in paths} == same_as_reference
+        rows.append(_row(series, kind, entry["value"], paths, record, ref, same))
     table = pd.DataFrame(rows)
     threshold = standard_errors(table, standard_strain)
     standard = {"series": "standard", "kind": "threshold", "value": str(standard_strain),
@@ -389,28 +404,100 @@ def cost_table(plan, reference, standard_strain, current=None):
     for name in OBSERVABLES:
         standard[f"{name}_error"] = threshold[name]
     table = pd.concat([table, pd.DataFrame([standard])], ignore_index=True)
-    within = np.ones(len(table), dtype=bool)
-    resolved = np.ones(len(table), dtype=bool)
+    systematic = (table["kind"] == "systematic").values
+    verdicts = []
     for name in OBSERVABLES:
         table[f"{name}_ratio"] = table[f"{name}_error"] / threshold[name]
+        table[f"{name}_dev_err_ratio"] = table[f"{name}_dev_err"] / threshold[name]
         dev = table[f"{name}_dev"].astype(float).values
         dev_err = table[f"{name}_dev_err"].astype(float).values
         sys_error = np.sqrt(np.maximum(0.0, dev ** 2 - dev_err ** 2))
-        table[f"{name}_sys"] = np.where(table["kind"] == "systematic", sys_error, np.nan)
+        table[f"{name}_sys"] = np.where(systematic, sys_error, np.nan)
         table[f"{name}_sys_ratio"] = table[f"{name}_sys"] / threshold[name]
+        judged = [verdict(d, e, threshold[name]) if s and status == "ok" else None
+                  for d, e, s, status in zip(dev, dev_err, systematic, table["status"])]
+        table[f"{name}_verdict"] = judged
         if np.isfinite(threshold[name]):
-            within &= table[f"{name}_sys_ratio"].values <= 1.0
-            resolved &= dev_err < threshold[name]
-    # within: judged for the systematic series only (the reference passes by
-    # definition); empty for the strain series and the threshold row
-    table["within"] = [bool(w and status == "ok") if kind == "systematic"
-                       else (True if kind == "reference" else None)
-                       for w, status, kind in zip(within, table["status"], table["kind"])]
-    table["resolved"] = [bool(r) if kind == "systematic" and status == "ok" else None
-                         for r, status, kind in zip(resolved, table["status"],
-                                                    table["kind"])]
+            verdicts.append(judged)
+    table["verdict"] = [
+        _setting_verdict(kind, status, [v[k] for v in verdicts])
+        for k, (kind, status) in enumerate(zip(table["kind"], table["status"]))]
+    table["within"] = [v == "within" if v is not None else None for v in table["verdict"]]
     table["default"] = default_rows(table, current)
     return table
+
+
+#: How many errors of the deviation a verdict must stand clear of the threshold.
+VERDICT_ERRORS = 2.0
+
+
+def verdict(dev, dev_err, threshold):
+    """``within`` when the deviation, ``VERDICT_ERRORS`` of its errors
+    included, stays at or below ``threshold`` (``|dev| + 2 dev_err <=
+    threshold``); ``outside`` when it exceeds it even less them (``|dev| - 2
+    dev_err > threshold``); ``unresolved`` between (the interval straddles
+    the threshold: longer runs or more replicas would decide)."""
+    dev, dev_err = abs(float(dev)), float(dev_err)
+    if not (math.isfinite(dev) and math.isfinite(dev_err)):
+        return "unresolved"
+    if dev + VERDICT_ERRORS * dev_err <= threshold:
+        return "within"
+    if dev - VERDICT_ERRORS * dev_err > threshold:
+        return "outside"
+    return "unresolved"
+
+
+def _setting_verdict(kind, status, observables):
+    """A row's verdict from its observables' (module docstring of
+    ``cost_table``)."""
+    if kind == "reference":
+        return "within"
+    if kind != "systematic":
+        return None
+    if status != "ok":
+        return "unstable"
+    for outcome in ("outside", "unresolved"):
+        if outcome in observables:
+            return outcome
+    return "within"
+
+
+def _paths(paths):
+    """A path or a list of paths, as a list of strings (at least one)."""
+    if isinstance(paths, (str, Path)):
+        paths = [paths]
+    paths = [str(path) for path in (paths or [])]
+    if not paths:
+        raise CostError("cost: a plan entry has no run file (paths)")
+    return paths
+
+
+def combine_replicas(records):
+    """One record from the independent replicas of a setting
+    (``read_cost_run`` records): unstable if any is (its message); else per
+    observable the mean, its error ``sqrt(sum err_k^2) / K`` (the runs' own
+    errors, the runs independent), the error of one run ``_run_err`` (their
+    rms), the error of the mean from the spread of the replicas
+    ``_spread_err = std(x_k) / sqrt(K)`` (NaN for K = 1), and the settings
+    and CPU times of the first run with the CPU times averaged (the cost of
+    one run)."""
+    K = len(records)
+    unstable = [r for r in records if r["status"] != "ok"]
+    if unstable:
+        return dict(unstable[0], replicas=K, unstable_replicas=len(unstable))
+    combined = dict(records[0], replicas=K)
+    for key in ("steps", "cpu_time", "stepping_cpu_time", "wall_time", "cpu_per_strain",
+                "production_cpu_time"):
+        combined[key] = float(np.mean([float(r[key]) for r in records]))
+    for name in OBSERVABLES:
+        x = np.array([float(r[name]) for r in records])
+        err = np.array([float(r[f"{name}_err"]) for r in records])
+        combined[name] = float(np.mean(x))
+        combined[f"{name}_err"] = float(math.sqrt(np.sum(err ** 2)) / K)
+        combined[f"{name}_run_err"] = float(math.sqrt(np.mean(err ** 2)))
+        combined[f"{name}_spread_err"] = float(np.std(x, ddof=1) / math.sqrt(K)) \
+            if K > 1 else math.nan
+    return combined
 
 
 def default_rows(table, current):
@@ -437,9 +524,10 @@ def default_rows(table, current):
     return flags
 
 
-def _row(series, kind, value, path, record, ref, same):
+def _row(series, kind, value, paths, record, ref, same):
     row = {"series": series, "kind": kind, "value": str(value), "status": record["status"],
-           "message": record.get("message", ""), "path": str(path)}
+           "message": record.get("message", ""), "path": " ".join(paths),
+           "replicas": record.get("replicas", len(paths))}
     for key in ("dt", "integrator", "contact_tolerance", "production_strain", "N",
                 "steps", "cpu_time", "stepping_cpu_time", "cpu_per_strain",
                 "production_cpu_time"):
@@ -452,6 +540,8 @@ def _row(series, kind, value, path, record, ref, same):
             dev = x - ref[name]
             dev_err = math.hypot(err, ref[f"{name}_err"])
         row[name], row[f"{name}_err"] = x, err
+        row[f"{name}_run_err"] = record.get(f"{name}_run_err", err)
+        row[f"{name}_spread_err"] = record.get(f"{name}_spread_err", math.nan)
         row[f"{name}_dev"], row[f"{name}_dev_err"] = dev, dev_err
         row[f"{name}_error"] = err if kind in ("statistical", "reference") else abs(dev)
     return row
@@ -459,33 +549,36 @@ def _row(series, kind, value, path, record, ref, same):
 
 def standard_errors(table, standard_strain):
     """Statistical error of each observable in a standard run (production
-    strain ``standard_strain``): the error of the longest run of the strain
-    series and the reference (with a finite error), scaled by
-    ``sqrt(strain / standard_strain)``."""
+    strain ``standard_strain``): the error of one run (``_run_err``: with
+    replicas their rms) of the longest of the strain series and the reference
+    (with a finite error), scaled by ``sqrt(strain / standard_strain)``."""
     picked = table[(table["kind"].isin(["statistical", "reference"]))
                    & (table["status"] == "ok")]
     out = {}
     for name in OBSERVABLES:
-        finite = picked[np.isfinite(picked[f"{name}_err"].astype(float))]
+        finite = picked[np.isfinite(picked[f"{name}_run_err"].astype(float))]
         if not len(finite):
             out[name] = math.nan
             continue
         longest = finite.loc[finite["production_strain"].astype(float).idxmax()]
-        out[name] = float(longest[f"{name}_err"]) * math.sqrt(
+        out[name] = float(longest[f"{name}_run_err"]) * math.sqrt(
             float(longest["production_strain"]) / float(standard_strain))
     return out
 
 
 def recommend(table, current=None):
-    """The cheapest settings whose systematic error stays below the
-    statistical error of a standard run (every observable).
+    """The cheapest settings whose systematic error stays confidently below
+    the statistical error of a standard run (every observable ``within``:
+    ``verdict``; an ``unresolved`` setting is not taken).
 
     For each integrator the largest ``dt`` of its series such that it and
     every smaller ``dt`` are stable and within (the reference passes by
     definition); of these the one with the least CPU time per strain. For the
     tolerance the loosest value such that it and every tighter one are within.
     ``current``: the scale's defaults ``{dt, integrator, contact_tolerance}``,
-    judged as well where the series holds them. Returns a dict."""
+    judged as well where the series holds them (``current_dt_verdict``,
+    ``current_tolerance_verdict``: the rows' verdicts, None where the series
+    does not hold them). Returns a dict."""
     ref = table[table["series"] == "reference"].iloc[0]
     ref_dt, ref_tol = float(ref["dt"]), float(ref["contact_tolerance"])
     result = {"dt": {}, "notes": []}
@@ -518,13 +611,22 @@ def recommend(table, current=None):
         result["current"] = dict(current)
         match = table[(table["series"] == f"dt-{current['integrator']}")
                       & _same(table["dt"].astype(float), float(current["dt"]))]
-        result["current_dt_within"] = bool(match["within"].iloc[0]) if len(match) \
-            else None
+        result["current_dt_verdict"] = _row_verdict(match)
         match = table[(table["series"] == "tolerance") & _same(
             table["contact_tolerance"].astype(float), float(current["contact_tolerance"]))]
-        result["current_tolerance_within"] = bool(match["within"].iloc[0]) \
-            if len(match) else None
+        result["current_tolerance_verdict"] = _row_verdict(match)
     return result
+
+
+def _row_verdict(rows):
+    """The verdict of the first of ``rows`` (None for none; ``within`` /
+    not for a table without verdicts)."""
+    if not len(rows):
+        return None
+    row = rows.iloc[0]
+    if "verdict" in row and isinstance(row["verdict"], str):
+        return row["verdict"]
+    return "within" if bool(row["within"]) else "outside"
 
 
 def _same(values, value):
@@ -550,37 +652,45 @@ def _last_consecutive(rows):
 
 
 def summary_markdown(table, recommendation):
-    """A compact table (series, value, CPU per strain, error over the
-    standard statistical error per observable) and the recommendation."""
-    head = ["series", "kind", "value", "CPU s / strain"] + [
-        f"{name}" for name in OBSERVABLES] + ["within", "resolved"]
+    """A compact table (series, value, replicas, CPU per strain, per
+    observable the deviation and twice its error over the standard
+    statistical error, the verdict) and the recommendation."""
+    head = ["series", "kind", "value", "runs", "CPU s / strain"] + [
+        f"{name}" for name in OBSERVABLES] + ["verdict"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, row in table.iterrows():
         cells = [row["series"], row["kind"], str(row["value"])]
         if row["kind"] == "threshold":
-            cells.append("")
-            cells += [f"σ = {row[f'{n}_error']:.2g}" for n in OBSERVABLES]
             cells += ["", ""]
+            cells += [f"σ = {row[f'{n}_error']:.2g}" for n in OBSERVABLES]
+            cells += [""]
         elif row["status"] != "ok":
-            cells += [row["status"]] + [""] * len(OBSERVABLES) + ["no", ""]
+            cells += [f"{_count(row)}", row["status"]] + [""] * len(OBSERVABLES) \
+                + [str(row.get("verdict") or "unstable")]
         else:
-            cells.append(f"{row['cpu_per_strain']:.3g}")
+            cells += [f"{_count(row)}", f"{row['cpu_per_strain']:.3g}"]
             if row["kind"] == "systematic":
-                cells += [f"{row[f'{n}_ratio']:.2f} ({row[f'{n}_sys_ratio']:.2f})"
-                          for n in OBSERVABLES]
-                cells += ["yes" if row["within"] else "no",
-                          "yes" if row["resolved"] else "no"]
+                cells += [_observable_cell(row, n) for n in OBSERVABLES]
+                cells += [str(row["verdict"])]
             else:
                 cells += [f"{row[f'{n}_ratio']:.2f}" for n in OBSERVABLES]
-                cells += ["yes" if row["kind"] == "reference" else "", ""]
+                cells += ["within" if row["kind"] == "reference" else ""]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("Observable columns: error over the statistical error σ of a standard "
-                 "run: for systematic series |x - x_ref| / σ and, in brackets, the "
-                 "estimated systematic error sqrt(dev² - dev_err²) / σ, which decides "
-                 "'within'; for the strain series and the reference the run's own "
-                 "statistical error / σ. 'resolved': the deviation's noise dev_err "
-                 "< σ for every observable.")
+    lines.append(
+        "Observable columns, in units of the statistical error σ of a standard run: "
+        "for systematic series |x - x_ref| / σ ± 2 dev_err / σ (x and x_ref the means "
+        f"of the replicas), marked {VERDICT_MARK['outside']} where outside "
+        f"(|dev| - 2 dev_err > σ) and {VERDICT_MARK['unresolved']} where unresolved "
+        "(the interval straddles σ), unmarked where within (|dev| + 2 dev_err <= σ); "
+        "a setting is within when every observable is, outside when one is. For the "
+        "strain series and the reference: the (replica mean's) own statistical "
+        "error / σ.")
+    spread = _spread_check(table)
+    if spread:
+        lines.append("Replica spread: the error of the mean from the replicas' spread "
+                     "over the one from their own errors (median over settings): "
+                     + ", ".join(f"{n} {v:.2f}" for n, v in spread.items()) + ".")
     r = recommendation
     if "integrator" in r:
         lines.append(f"Cheapest within: integrator {r['integrator']}, dt = "
@@ -591,7 +701,37 @@ def summary_markdown(table, recommendation):
     if "current" in r:
         c = r["current"]
         lines.append(f"Current defaults: {c['integrator']}, dt = {c['dt']:g} "
-                     f"(within: {r['current_dt_within']}), tolerance "
-                     f"{c['contact_tolerance']:g} (within: {r['current_tolerance_within']}).")
+                     f"({r['current_dt_verdict']}), tolerance "
+                     f"{c['contact_tolerance']:g} ({r['current_tolerance_verdict']}).")
     lines.extend(r.get("notes", []))
     return "\n".join(lines) + "\n"
+
+
+#: How the summary marks an observable's verdict (within: unmarked).
+VERDICT_MARK = {"within": "", "outside": "**", "unresolved": "?"}
+
+
+def _count(row):
+    replicas = row.get("replicas", 1)
+    return "" if replicas is None or not np.isfinite(float(replicas)) else f"{int(replicas)}"
+
+
+def _observable_cell(row, name):
+    text = f"{row[f'{name}_ratio']:.2f} ± {VERDICT_ERRORS * row[f'{name}_dev_err_ratio']:.2f}"
+    mark = VERDICT_MARK.get(row.get(f"{name}_verdict"), "")
+    return f"{mark}{text}{mark}" if mark == "**" else f"{text}{mark}"
+
+
+def _spread_check(table):
+    """Per observable the median, over rows with several replicas, of the
+    spread's error of the mean over the one from the runs' own errors."""
+    out = {}
+    if "replicas" not in table:
+        return out
+    rows = table[(table["status"] == "ok") & (table["replicas"].astype(float) > 1)]
+    for name in OBSERVABLES:
+        ratio = rows[f"{name}_spread_err"].astype(float) / rows[f"{name}_err"].astype(float)
+        ratio = ratio[np.isfinite(ratio)]
+        if len(ratio):
+            out[name] = float(np.median(ratio))
+    return out

@@ -6,10 +6,12 @@ marker and colour per series of the cost–accuracy study (``analysis.cost``),
 explained once in the figure's legend. The error is in units of the
 statistical error ``sigma_std`` of a standard run of the scale; the shaded
 band below the dashed line at 1 is "within the error". For the systematic
-series (time step for each integrator, solver tolerance, ``N``; filled
-markers) it is ``|x - x_ref|`` with the combined statistical error as a
-faint error bar, an open marker where the deviation is within that error
-(consistent with zero); for the statistical series (production strain; open
+series (time step for each integrator, solver tolerance, ``N``) it is
+``|x - x_ref|`` (means of the replicas) with twice the combined statistical
+error as a faint error bar, the interval of the verdict (``analysis.cost.
+verdict``): a filled marker where the verdict is decided (within: the bar
+stays at or below 1; outside: it stays above), an open one where it is
+unresolved (the bar straddles 1); for the statistical series (production strain; open
 markers, dashed) it is the run's own statistical error, and (small markers,
 dotted) its deviation from the reference, of which these runs are the first
 part. The star is the reference run's own statistical error.
@@ -46,7 +48,10 @@ STYLE = {
 REFERENCE_LABEL = "reference (its statistical error)"
 FRONT_LABEL = "front: cheapest for its error"
 DEFAULT_LABEL = "current default"
+UNRESOLVED_LABEL = r"open: unresolved ($\pm 2$ errors straddle $\sigma_\mathrm{std}$)"
 WITHIN_LABEL = r"within the error ($\leq\sigma_\mathrm{std}$)"
+#: The verdict's interval: this many errors of the deviation (as analysis.cost).
+VERDICT_ERRORS = 2.0
 X_LABEL = "production CPU time (s)"
 
 
@@ -63,6 +68,16 @@ def _value_label(series, value):
     if series == "N":
         return f"N={int(value)}"
     return f"{value:g}"
+
+
+def _decided(rows, name, y, err):
+    """Where an observable's verdict is within or outside (the table's
+    ``<name>_verdict``); for a table without verdicts, where the interval
+    ``y +- err`` does not straddle 1."""
+    column = f"{name}_verdict"
+    if column in rows:
+        return rows[column].isin(["within", "outside"]).values
+    return (y + err <= 1.0) | (y - err > 1.0)
 
 
 def _points(rows, name):
@@ -92,6 +107,7 @@ def _panel(ax, table, name, sigma):
     """Draw one observable; returns the points to label, ``(x, y, text,
     color)``, defaults first, then the front by increasing CPU time."""
     ok = table[table["status"] == "ok"]
+    unresolved = False
     for series, style in STYLE.items():
         x, y, rows = _points(ok[ok["series"] == series], name)
         if not len(x):
@@ -99,14 +115,15 @@ def _panel(ax, table, name, sigma):
         color, marker = style["color"], style["marker"]
         ax.plot(x, y, color=color, ls=style["ls"], lw=0.6, alpha=0.6)
         if series != "strain":
-            err = rows[f"{name}_dev_err"].astype(float).values / sigma
+            err = VERDICT_ERRORS * rows[f"{name}_dev_err"].astype(float).values / sigma
             ax.errorbar(x, y, yerr=[np.minimum(err, 0.95 * y), err], ls="none",
                         color=color, lw=0.5, alpha=0.3)
-            resolved = y > err
+            resolved = _decided(rows, name, y, err)
             ax.plot(x[resolved], y[resolved], ls="none", marker=marker, color=color,
                     label=style["label"])
             ax.plot(x[~resolved], y[~resolved], ls="none", marker=marker, color=color,
                     mfc="white", label=None if resolved.any() else style["label"])
+            unresolved = unresolved or bool((~resolved).any())
         else:
             ax.plot(x, y, ls="none", marker=marker, color=color, mfc="white",
                     label=style["label"])
@@ -117,6 +134,9 @@ def _panel(ax, table, name, sigma):
             if show.any():
                 ax.plot(x[show], dev[show], ls=":", lw=0.6, marker=marker, ms=2,
                         color=color, alpha=0.6, label=r"strain: $|x - x_\mathrm{ref}|$")
+    if unresolved:
+        ax.plot([], [], ls="none", marker="o", color="0.4", mfc="white",
+                label=UNRESOLVED_LABEL)
     x, y, rows = _points(ok[ok["series"] == "reference"], name)
     if len(x):
         ax.plot(x[:1], y[:1], ls="none", marker="*", ms=7, color="k",

@@ -137,9 +137,16 @@ TRUE = {"p": 0.01, "v_over_w": 0.3, "W": 1.2, "frac_T": 1.5, "frac_X": -0.8, "fr
 SIGMA1 = {name: 0.02 * abs(v) for name, v in TRUE.items()}  # error at strain 1
 
 
-def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, **settings):
-    """A synthetic run file: every observable at TRUE * (1 + shift) with the
-    error SIGMA1 / sqrt(strain), and CPU times for its steps."""
+#: Replicas of each setting in the synthetic study, and their offsets (in
+#: units of one run's error; mean 0, so a setting's mean is its shift).
+REPLICAS = 4
+JITTER = (0.5, -0.5, 0.25, -0.25)
+
+
+def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, jitter=0.0, **settings):
+    """A synthetic run file: every observable at TRUE * (1 + shift) + jitter
+    times its error, with the error SIGMA1 / sqrt(strain), and CPU times for
+    its steps."""
     attrs = dict(REFERENCE, gammadot=1e-2, warmup_strain=0.5, **settings)
     attrs["production_strain"] = strain
     steps = (0.5 + strain) / (attrs["gammadot"] * attrs["dt"])
@@ -147,54 +154,67 @@ def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, **settings):
                  cpu_time=steps * cpu_per_step + 1.0, wall_time=1.0)
     data = {}
     for name, value in TRUE.items():
-        data[name] = ((), value * (1 + shift))
-        data[f"{name}_err"] = ((), SIGMA1[name] / math.sqrt(strain))
+        err = SIGMA1[name] / math.sqrt(strain)
+        data[name] = ((), value * (1 + shift) + jitter * err)
+        data[f"{name}_err"] = ((), err)
     path.parent.mkdir(parents=True, exist_ok=True)
     xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4")
     return str(path)
 
 
+def write_replicas(stem, shift=0.0, **kw):
+    """REPLICAS run files of one setting (offsets JITTER): their paths."""
+    return [write_run(stem.parent / f"{stem.name}-seed{k}.nc", shift=shift, jitter=j, **kw)
+            for k, j in enumerate(JITTER[:REPLICAS])]
+
+
 @pytest.fixture()
 def study(tmp_path):
-    """A study with known answers: heun dt error grows as dt^2 (0.2 is out),
-    verlet is cheaper per strain and good to dt 0.1, tolerance 1e-4 is out,
-    N = 128 is off by a finite-size shift; the strain series follows
-    err ~ strain^-1/2. The standard run has strain 1."""
-    ref = write_run(tmp_path / "ref.nc")
+    """A study with known answers, 4 replicas of strain 8 per setting (the
+    deviation's error is sqrt(2 / 32) = 0.25 sigma_std: a verdict needs
+    |dev| within 0.5 sigma_std of the threshold). Shifts in units of
+    sigma_std = 0.02 relative: heun 0.4 (dt / 0.1)^2 (0.1 within at 0.4,
+    0.2 outside at 1.6), verlet 0.2 (dt / 0.1)^2 and cheaper per strain,
+    unstable at 0.2; tolerance 1e-4 outside (2.5), 1e-6 unresolved (0.8);
+    N = 128 outside (2), N = 512 within (0.3). The strain series (one run
+    each) follows err ~ strain^-1/2. The standard run has strain 1."""
+    ref = write_replicas(tmp_path / "ref")
     plan = []
 
     def add(series, value, shift=0.0, unstable=False, **kw):
-        path = tmp_path / f"{series}-{value}.nc"
+        stem = tmp_path / f"{series}-{value}"
         if unstable:
             log = tmp_path / f"{series}-{value}.log"
             log.write_text("error: numerical instability: particles move 0.3 per step "
                            "(limit 0.1) by step 10 (strain 0.01); the time step dt = "
                            f"{value} is too large for this scene, reduce it\n")
-            cost.record_unstable(log, path)
+            paths = [str(stem.parent / f"{stem.name}-seed{k}.nc") for k in range(REPLICAS)]
+            for path in paths:
+                cost.record_unstable(log, path)
+        elif series == "strain":
+            paths = [write_run(stem.parent / f"{stem.name}.nc", **kw)]
         else:
-            write_run(path, shift=shift, **kw)
+            paths = write_replicas(stem, shift=shift, **kw)
         settings = dict(dt=REFERENCE["dt"], integrator="heun",
                         contact_tolerance=REFERENCE["contact_tolerance"],
                         strain=8.0, N=256)
         settings.update({k: v for k, v in kw.items() if k != "cpu_per_step"})
-        plan.append({"series": series, "value": str(value), "path": str(path),
+        plan.append({"series": series, "value": str(value), "paths": paths,
                      "settings": settings})
 
-    # relative shift 0.02 = 1 sigma of a strain-1 run for every observable
     for dt in (0.025, 0.05, 0.1, 0.2):
-        add("dt-heun", dt, shift=0.02 * (dt / 0.1) ** 2 * 0.9, dt=dt,
-            cpu_per_step=1e-3)
+        add("dt-heun", dt, shift=0.02 * 0.4 * (dt / 0.1) ** 2, dt=dt, cpu_per_step=1e-3)
     for dt in (0.025, 0.05, 0.1):
-        add("dt-verlet", dt, shift=0.02 * (dt / 0.1) ** 2 * 0.5, dt=dt,
+        add("dt-verlet", dt, shift=0.02 * 0.2 * (dt / 0.1) ** 2, dt=dt,
             integrator="verlet", cpu_per_step=0.6e-3)
     add("dt-verlet", 0.2, unstable=True, dt=0.2, integrator="verlet")
-    for tol, shift in ((1e-4, 0.05), (1e-6, 0.001), (1e-8, 0.0), (1e-10, 0.0)):
+    for tol, shift in ((1e-4, 0.05), (1e-6, 0.016), (1e-8, 0.0), (1e-10, 0.0)):
         add("tolerance", tol, shift=shift, contact_tolerance=tol)
     for strain in (0.25, 0.5, 1.0, 2.0):
         add("strain", strain, strain=strain)
     add("N", 128, shift=0.04, N=128)
-    plan.append({"series": "N", "value": "256", "path": ref, "settings": {}})
-    add("N", 512, shift=0.01, N=512)
+    plan.append({"series": "N", "value": "256", "paths": ref, "settings": {}})
+    add("N", 512, shift=0.006, N=512)
     return plan, ref
 
 
@@ -210,9 +230,10 @@ def test_table_deviations_errors_and_threshold(study):
         assert row[f"{name}_dev"] == pytest.approx(0.05 * TRUE[name])
         assert row[f"{name}_error"] == pytest.approx(0.05 * abs(TRUE[name]))
         assert row[f"{name}_dev_err"] == pytest.approx(
-            math.sqrt(2) * SIGMA1[name] / math.sqrt(8))
+            math.sqrt(2) * SIGMA1[name] / math.sqrt(8 * REPLICAS))
         assert row[f"{name}_ratio"] == pytest.approx(2.5)
-    assert not row["within"]
+        assert row[f"{name}_verdict"] == "outside"
+    assert not row["within"] and row["verdict"] == "outside" and row["replicas"] == 4
     strain = table[(table["series"] == "strain") & (table["value"] == "0.25")].iloc[0]
     assert strain["kind"] == "statistical"
     assert strain["p_error"] == pytest.approx(SIGMA1["p"] * 2)  # its own error
@@ -222,6 +243,18 @@ def test_table_deviations_errors_and_threshold(study):
     unstable = table[table["status"] == "unstable"].iloc[0]
     assert unstable["series"] == "dt-verlet" and unstable["dt"] == 0.2
     assert "instability" in unstable["message"] and not unstable["within"]
+    assert unstable["verdict"] == "unstable"
+    verdicts = {(s, v): w for s, v, w in zip(table["series"], table["value"],
+                                             table["verdict"]) if isinstance(w, str)}
+    assert verdicts == {
+        ("reference", ""): "within", ("dt-heun", "0.025"): "within",
+        ("dt-heun", "0.05"): "within", ("dt-heun", "0.1"): "within",
+        ("dt-heun", "0.2"): "outside", ("dt-verlet", "0.025"): "within",
+        ("dt-verlet", "0.05"): "within", ("dt-verlet", "0.1"): "within",
+        ("dt-verlet", "0.2"): "unstable", ("tolerance", "0.0001"): "outside",
+        ("tolerance", "1e-06"): "unresolved", ("tolerance", "1e-08"): "within",
+        ("tolerance", "1e-10"): "within", ("N", "128"): "outside", ("N", "256"): "within",
+        ("N", "512"): "within"}
     cheap = table[(table["series"] == "dt-verlet") & (table["value"] == "0.1")].iloc[0]
     heun = table[(table["series"] == "dt-heun") & (table["value"] == "0.1")].iloc[0]
     assert cheap["cpu_per_strain"] == pytest.approx(0.6 * heun["cpu_per_strain"])
@@ -234,11 +267,17 @@ def test_recommendation_is_the_cheapest_within(study):
     table = cost.cost_table(plan, ref, standard_strain=1.0)
     r = cost.recommend(table, {"dt": 0.1, "integrator": "heun",
                                "contact_tolerance": 1e-10})
-    # heun: dt 0.1 has 0.9 sigma, 0.2 has 3.6 sigma; verlet 0.1: 0.5 sigma, cheaper
+    # heun: dt 0.1 has 0.4 sigma, 0.2 has 1.6; verlet 0.1: 0.2 sigma, cheaper;
+    # tolerance 1e-6 is unresolved (0.8 sigma, +- 0.5): not taken
     assert r["dt"] == {"heun": 0.1, "verlet": 0.1}
     assert r["integrator"] == "verlet" and r["dt_choice"] == 0.1
-    assert r["contact_tolerance"] == 1e-6
-    assert r["current_dt_within"] is True and r["current_tolerance_within"] is True
+    assert r["contact_tolerance"] == 1e-8
+    assert r["current_dt_verdict"] == "within"
+    assert r["current_tolerance_verdict"] == "within"
+    r = cost.recommend(table, {"dt": 0.2, "integrator": "heun",
+                               "contact_tolerance": 1e-6})
+    assert r["current_dt_verdict"] == "outside"
+    assert r["current_tolerance_verdict"] == "unresolved"
     assert any("verlet: unstable from dt = 0.2" in n for n in r["notes"])
     text = cost.summary_markdown(table, r)
     assert "integrator verlet, dt = 0.1" in text and "unstable" in text
@@ -253,12 +292,13 @@ def test_recommendation_stops_at_the_first_failure(study):
 
 
 def test_a_tighter_standard_moves_the_choice(study):
-    """With a standard run 16 times longer (errors 4 times smaller) heun
-    dt = 0.1 (0.9 sigma of a strain-1 run) no longer passes."""
+    """With a standard run twice as long (errors sqrt(2) smaller) heun dt =
+    0.1 (0.57 +- 0.71 sigma_std now) is no longer confidently within."""
     plan, ref = study
-    table = cost.cost_table(plan, ref, standard_strain=16.0)
-    r = cost.recommend(table)
-    assert r["dt"]["heun"] == 0.05
+    table = cost.cost_table(plan, ref, standard_strain=2.0)
+    row = table[(table["series"] == "dt-heun") & (table["value"] == "0.1")].iloc[0]
+    assert row["verdict"] == "unresolved"
+    assert cost.recommend(table)["dt"]["heun"] == 0.05
 
 
 def test_record_unstable_needs_an_instability(tmp_path):
@@ -359,8 +399,15 @@ def test_figure_front_default_and_labels_clear_of_each_other(study):
     assert "dt-verlet 0.2" in fig._suptitle.get_text()
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
     for text in ("strain (statistical)", "solver tolerance", figure.FRONT_LABEL,
-                 figure.DEFAULT_LABEL, figure.WITHIN_LABEL):
+                 figure.DEFAULT_LABEL, figure.WITHIN_LABEL, figure.UNRESOLVED_LABEL):
         assert text in texts
+    # tolerance 1e-6 is unresolved: an open marker; 1e-4 (outside) a filled one
+    tolerance = table[table["series"] == "tolerance"]
+    x_of = dict(zip(tolerance["value"], tolerance["production_cpu_time"]))
+    styles = [(line.get_markerfacecolor(), list(line.get_xdata())) for line in p.lines
+              if line.get_marker() == "^"]
+    assert any(face == "white" and x_of["1e-06"] in xs for face, xs in styles)
+    assert any(face != "white" and x_of["0.0001"] in xs for face, xs in styles)
 
 
 def test_labels_of_crowded_points_stay_apart(study):
@@ -396,7 +443,7 @@ def test_command_lines_table_and_figure(study, tmp_path):
     csv, md = tmp_path / "cost.csv", tmp_path / "summary.md"
     out = subprocess.run(
         [sys.executable, "-m", "analysis", "cost-table", "--plan", json.dumps(plan),
-         "--reference", ref, "--standard-strain", "1", "--current",
+         "--reference", *ref, "--standard-strain", "1", "--current",
          json.dumps({"dt": 0.1, "integrator": "heun", "contact_tolerance": 1e-10}),
          "--csv", str(csv), "--summary", str(md)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -449,8 +496,9 @@ def test_tolerances_are_told_apart_however_small(study):
 
 def test_noise_is_taken_out_of_the_systematic_error(tmp_path):
     """A deviation of 1.4 sigma_std whose own noise is sqrt(4/3) sigma_std is
-    an estimated systematic error of sqrt(1.96 - 4/3) = 0.79 sigma_std:
-    within, but not resolved."""
+    an estimated systematic error of sqrt(1.96 - 4/3) = 0.79 sigma_std, but
+    its interval 1.4 +- 2.3 straddles sigma_std: unresolved (one run per
+    setting: the path without replicas)."""
     ref = write_run(tmp_path / "ref.nc", strain=1.5)
     # dev_err = sqrt(2) * SIGMA1 / sqrt(1.5) = sqrt(4/3) sigma_std (standard strain 1)
     path = write_run(tmp_path / "dt.nc", shift=0.02 * 1.4, strain=1.5, dt=0.1)
@@ -460,4 +508,65 @@ def test_noise_is_taken_out_of_the_systematic_error(tmp_path):
     for name in OBS:
         assert row[f"{name}_ratio"] == pytest.approx(1.4)
         assert row[f"{name}_sys_ratio"] == pytest.approx(math.sqrt(1.96 - 4 / 3))
-    assert row["within"] and not row["resolved"]
+    assert row["verdict"] == "unresolved" and not row["within"]
+    assert row["replicas"] == 1 and np.isnan(row["p_spread_err"])
+
+
+def test_replicas_are_combined_as_independent(tmp_path):
+    """Mean of the replicas, its error sqrt(sum err^2) / K from the runs' own
+    errors, one run's error their rms, and the spread's error of the mean
+    std(x) / sqrt(K) as a check."""
+    paths = [write_run(tmp_path / "a.nc", jitter=1.0, strain=4.0),
+             write_run(tmp_path / "b.nc", jitter=-1.0, strain=1.0),
+             write_run(tmp_path / "c.nc", jitter=0.0, strain=1.0)]
+    records = [cost.read_cost_run(p) for p in paths]
+    combined = cost.combine_replicas(records)
+    assert combined["replicas"] == 3
+    for name in OBS:
+        x = [r[name] for r in records]
+        err = np.array([SIGMA1[name] / 2, SIGMA1[name], SIGMA1[name]])
+        assert combined[name] == pytest.approx(np.mean(x))
+        assert combined[f"{name}_err"] == pytest.approx(math.sqrt(np.sum(err ** 2)) / 3)
+        assert combined[f"{name}_run_err"] == pytest.approx(math.sqrt(np.mean(err ** 2)))
+        assert combined[f"{name}_spread_err"] == pytest.approx(
+            np.std(x, ddof=1) / math.sqrt(3))
+    assert combined["cpu_per_strain"] == pytest.approx(
+        np.mean([r["cpu_per_strain"] for r in records]))
+    log = tmp_path / "u.log"
+    log.write_text("error: numerical instability: too fast\n")
+    cost.record_unstable(log, tmp_path / "u.nc")
+    unstable = cost.combine_replicas(records + [cost.read_cost_run(tmp_path / "u.nc")])
+    assert unstable["status"] == "unstable" and unstable["replicas"] == 4
+
+
+def test_replicas_set_the_standard_error_and_the_spread_check(study):
+    """sigma_std from one run's error (not the replica mean's); the summary
+    reports the spread check: the JITTER offsets have std 0.456 run errors,
+    so the spread's error of the mean is 0.456 / 2 run errors against the
+    runs' own 1 / 2: ratio 0.456."""
+    plan, ref = study
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    reference = table[table["series"] == "reference"].iloc[0]
+    assert reference["replicas"] == 4
+    for name in OBS:
+        assert reference[f"{name}_run_err"] == pytest.approx(SIGMA1[name] / math.sqrt(8))
+        assert reference[f"{name}_err"] == pytest.approx(SIGMA1[name] / math.sqrt(32))
+    text = cost.summary_markdown(table, cost.recommend(table))
+    ratio = float(np.std(JITTER, ddof=1))
+    assert f"p {ratio:.2f}" in text
+    assert "1e-06 | 4 |" in text and "| unresolved |" in text
+
+
+@pytest.mark.parametrize("dev, dev_err, expected", [
+    (0.2, 0.25, "within"),      # 0.2 + 0.5 <= 1
+    (0.5, 0.25, "within"),      # on the line: 1.0 <= 1
+    (-0.3, 0.25, "within"),     # the sign does not matter
+    (1.6, 0.25, "outside"),     # 1.6 - 0.5 > 1
+    (-1.6, 0.25, "outside"),
+    (0.9, 0.25, "unresolved"),  # 0.4 .. 1.4 straddles 1
+    (1.4, 0.25, "unresolved"),  # 0.9 .. 1.9
+    (0.0, 0.6, "unresolved"),   # too noisy to say, even at no deviation
+    (math.nan, 0.1, "unresolved"),
+])
+def test_verdict_rule(dev, dev_err, expected):
+    assert cost.verdict(dev, dev_err, 1.0) == expected

@@ -115,3 +115,42 @@ def test_rate_subsets_are_checked(tmp_path, key, value, message):
     assert out.returncode != 0
     errors = [l for l in out.stderr.splitlines() if l.startswith("error: config:")]
     assert len(errors) == 1 and key in errors[0] and message in errors[0], out.stderr[-2000:]
+
+
+def _cost_runs(runs):
+    """The cost study's runs of a dry run, by the path without its seed: the
+    seeds each setting runs with (checked against the --seed it is given)."""
+    settings = {}
+    for out, options in runs.items():
+        if "/cost/runs/" not in out:
+            continue
+        stem, seed = out.rsplit("/seed~", 1)
+        assert seed == f"{options['--seed']}.nc", out
+        settings.setdefault(stem, []).append(int(options["--seed"]))
+    return settings
+
+
+def test_quick_cost_study_runs_replicas(quick_runs):
+    """cost.replicas = 4 at the quick scale: every systematic setting and the
+    reference run with seeds 1 to 4, the strain series once (seed 1): 10 time
+    steps, 4 tolerances, 2 other N and the reference, 4 times each, plus 4
+    strains, 72 runs."""
+    settings = _cost_runs(quick_runs)
+    strain = {stem: seeds for stem, seeds in settings.items() if "/strain~8/" not in stem}
+    assert len(strain) == 4 and all(seeds == [1] for seeds in strain.values())
+    replicated = {stem: sorted(seeds) for stem, seeds in settings.items()
+                  if stem not in strain}
+    assert len(replicated) == 10 + 4 + 2 + 1
+    assert all(seeds == [1, 2, 3, 4] for seeds in replicated.values()), replicated
+    assert sum(len(seeds) for seeds in settings.values()) == 72
+
+
+def test_smoke_cost_study_runs_once(tmp_path):
+    """cost.replicas left at its default 1 (smoke): one run per setting at the
+    scale's seed, 17 runs (19 points and the reference, 3 of them the
+    reference itself)."""
+    out = snakemake("cost", "-n", "-p", "--cores", "2", "--config", "scale=smoke",
+                    cwd=tmp_path)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    settings = _cost_runs(engine_runs(out.stdout))
+    assert len(settings) == 17 and all(seeds == [1] for seeds in settings.values())

@@ -6,7 +6,10 @@
 # The study (config: scales.<scale>.cost): one reference scene (alpha at its
 # configured phi_J); every run differs from the tight reference in one
 # setting. A run's path holds all its settings, so a variant that equals the
-# reference is the reference run (run once). Runs use the grid's command line
+# reference is the reference run (run once). With cost.replicas = K every
+# systematic setting and the reference run K times, seeds cost.seed,
+# cost.seed + 1, ... (the seed~ level of the path); the table combines them
+# (analysis/cost.py). Runs use the grid's command line
 # (ENGINE_RUN); a time step the engine refuses as unstable (exit 3) is
 # recorded as an "unstable" point instead of failing the target. The table,
 # the choice of defaults and the figure come from analysis/cost.py and
@@ -39,7 +42,7 @@ rule cost_run:
         dt=lambda wc: wc.dt,
         integrator=lambda wc: wc.integrator,
         tolerance=lambda wc: wc.tolerance,
-        seed=S["seed"],
+        seed=lambda wc: wc.seed,
         warmup=C["warmup_strain"],
         strain=lambda wc: wc.strain,
         interval=C["sample_interval"],
@@ -55,7 +58,7 @@ rule cost_table:
         "../envs/shearjam.yaml"
     input:
         runs=lambda wc: cost_runs(),
-        reference=lambda wc: cost_path(cost_settings()),
+        reference=lambda wc: cost_paths(cost_settings()),
     output:
         csv=report("results/{scale}/cost.csv", caption="../report/cost-table.rst",
                    category="Cost study", labels={"result": "table"}),

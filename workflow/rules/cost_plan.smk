@@ -1,5 +1,8 @@
 # The cost-accuracy study's plan (rules in cost.smk): its reference scene, the
-# runs that each vary one setting, their paths and their runtimes.
+# runs that each vary one setting, their paths and their runtimes. Every
+# systematic setting and the reference run as `cost.replicas` independent
+# replicas (seeds cost.seed, cost.seed + 1, ...; the seed is a level of the
+# path); the strain series runs once, at the first seed.
 
 
 C = S["cost"]
@@ -9,7 +12,11 @@ if COST_PHI is None:
     raise ValueError(f"config: scales.{SCALE}.cost.alpha = {C['alpha']} needs a "
                      f"configured phi_J (scales.{SCALE}.phi_J)")
 COST_SCENE = ("{integrator}/dt~{dt}/tolerance~{tolerance}/strain~{strain}/"
-              "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}")
+              "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}/seed~{seed}")
+#: Independent replicas of each systematic setting and of the reference.
+COST_REPLICAS = int(C.get("replicas", 1))
+#: The first replica's seed (the scale's seed unless cost.seed says).
+COST_SEED = int(C.get("seed", S["seed"]))
 COST_RUN_PATH = f"results/{{scale}}/cost/runs/{COST_SCENE}.nc"
 COST_LOG_PATH = f"results/{{scale}}/logs/cost/{COST_SCENE}.log"
 COST_BENCHMARK_PATH = f"results/{{scale}}/benchmarks/cost/{COST_SCENE}.tsv"
@@ -23,6 +30,7 @@ wildcard_constraints:
     dt=r"[0-9]+(\.[0-9]+)?",
     tolerance=r"[0-9]e[-+][0-9]{2}",
     strain=r"[0-9]+(\.[0-9]+)?",
+    seed=r"[0-9]+",
 
 
 def cost_settings(series=None, value=None):
@@ -43,8 +51,8 @@ def cost_settings(series=None, value=None):
     return settings
 
 
-def cost_path(settings):
-    return COST_RUN_PATH.format(
+def cost_path(settings, seed=COST_SEED):
+    return COST_RUN_PATH.format(seed=int(seed),
         scale=SCALE, integrator=settings["integrator"], dt=f"{settings['dt']:g}",
         tolerance=f"{settings['contact_tolerance']:.0e}",
         strain=f"{settings['strain']:g}", alpha=fmt_alpha(C["alpha"]),
@@ -52,8 +60,14 @@ def cost_path(settings):
         N=settings["N"])
 
 
+def cost_paths(settings, replicas=COST_REPLICAS):
+    """The run files of a setting's replicas (seeds COST_SEED, COST_SEED + 1, ...)."""
+    return [cost_path(settings, COST_SEED + k) for k in range(replicas)]
+
+
 def cost_plan():
-    """Every point of the study: series, value, run path, settings."""
+    """Every point of the study: series, value, run paths (the replicas;
+    one for the strain series), settings."""
     vary = C["vary"]
     points = [(f"dt-{integrator}", dt) for integrator in ("heun", "verlet")
               for dt in vary["dt"]]
@@ -63,21 +77,24 @@ def cost_plan():
     plan = []
     for series, value in points:
         settings = cost_settings(series, value)
-        plan.append({"series": series, "value": f"{value:g}", "path": cost_path(settings),
+        paths = cost_paths(settings, 1 if series == "strain" else COST_REPLICAS)
+        plan.append({"series": series, "value": f"{value:g}", "paths": paths,
                      "settings": settings})
     return plan
 
 
 def cost_runs():
-    return unique([cost_path(cost_settings())] + [p["path"] for p in cost_plan()])
+    return unique(cost_paths(cost_settings())
+                  + [path for p in cost_plan() for path in p["paths"]])
 
 
 def cost_run_settings(entry):
-    """A study run in the estimate's terms."""
+    """The runs of a plan entry (its replicas) in the estimate's terms."""
     s = entry["settings"]
-    return {"path": entry["path"], "alpha": C["alpha"], "N": s["N"],
-            "gammadot": C["gammadot"], "dt": s["dt"], "integrator": s["integrator"],
-            "warmup_strain": C["warmup_strain"], "strain": s["strain"]}
+    return [{"path": path, "alpha": C["alpha"], "N": s["N"],
+             "gammadot": C["gammadot"], "dt": s["dt"], "integrator": s["integrator"],
+             "warmup_strain": C["warmup_strain"], "strain": s["strain"]}
+            for path in entry["paths"]]
 
 
 def cost_expected_minutes(wildcards):

@@ -55,9 +55,8 @@ def figure_plan(figure):
 def estimate_text():
     """Expected CPU hours of every figure, the study and the whole scale."""
     plan = {figure: figure_plan(figure) for figure in FIGURES}
-    plan["cost"] = [cost_run_settings(p) for p in cost_plan()] + [
-        cost_run_settings({"path": cost_path(cost_settings()),
-                           "settings": cost_settings()})]
+    reference = {"paths": cost_paths(cost_settings()), "settings": cost_settings()}
+    plan["cost"] = [run for p in cost_plan() + [reference] for run in cost_run_settings(p)]
     assumed = [a for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))
                if configured_phi_J(a) is None and not os.path.isfile(phi_J_path(a))]
     assumptions = []

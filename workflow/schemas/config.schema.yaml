@@ -126,6 +126,19 @@ $defs:
       gammadot: {$ref: "#/$defs/rate"}
       warmup_strain: {type: number, minimum: 0}
       sample_interval: {type: number, exclusiveMinimum: 0}
+      replicas:
+        type: integer
+        minimum: 1
+        default: 1
+        description: >-
+          independent runs (seeds seed, seed + 1, ...) of every systematic setting and
+          of the reference, averaged: K replicas of strain S (in standard strains)
+          resolve a systematic error of 2 sqrt(2 / (K S)) standard errors
+          (docs/cost-study.md)
+      seed:
+        type: integer
+        minimum: 0
+        description: the first replica's seed (default the scale's seed)
       reference:
         type: object
         additionalProperties: false
