@@ -54,6 +54,10 @@ import numpy as np
 
 #: Observables whose accuracy the study measures (docs/model.md, section 5).
 OBSERVABLES = ("p", "v_over_w", "W", "frac_T", "frac_X", "frac_R")
+#: Diagnostics read from every run (not judged): the power input and the
+#: balance ``power_in - power_dissipated``, whose relative residual
+#: ``power_residual`` responds to the time step (docs/cost-study.md).
+DIAGNOSTICS = ("power_in", "power_balance")
 #: Series of the study: what each varies, and the kind of error it shows.
 SYSTEMATIC = ("dt-heun", "dt-verlet", "tolerance", "N")
 STATISTICAL = ("strain",)
@@ -310,7 +314,7 @@ def read_cost_run(path):
     record["cpu_per_strain"] = float(record["stepping_cpu_time"]) / strain_total
     record["production_cpu_time"] = record["cpu_per_strain"] \
         * float(record["production_strain"])
-    for name in OBSERVABLES:
+    for name in OBSERVABLES + DIAGNOSTICS:
         record[name] = float(ds[name].values) if name in ds else math.nan
         record[f"{name}_err"] = float(ds[f"{name}_err"].values) \
             if f"{name}_err" in ds else math.nan
@@ -489,7 +493,7 @@ def combine_replicas(records):
     for key in ("steps", "cpu_time", "stepping_cpu_time", "wall_time", "cpu_per_strain",
                 "production_cpu_time"):
         combined[key] = float(np.mean([float(r[key]) for r in records]))
-    for name in OBSERVABLES:
+    for name in OBSERVABLES + DIAGNOSTICS:
         x = np.array([float(r[name]) for r in records])
         err = np.array([float(r[f"{name}_err"]) for r in records])
         combined[name] = float(np.mean(x))
@@ -544,6 +548,11 @@ def _row(series, kind, value, paths, record, ref, same):
         row[f"{name}_spread_err"] = record.get(f"{name}_spread_err", math.nan)
         row[f"{name}_dev"], row[f"{name}_dev_err"] = dev, dev_err
         row[f"{name}_error"] = err if kind in ("statistical", "reference") else abs(dev)
+    power_in = record.get("power_in", math.nan)
+    row["power_residual"] = record.get("power_balance", math.nan) / power_in \
+        if power_in else math.nan
+    row["power_residual_err"] = record.get("power_balance_err", math.nan) / power_in \
+        if power_in else math.nan
     return row
 
 
@@ -656,17 +665,17 @@ def summary_markdown(table, recommendation):
     observable the deviation and twice its error over the standard
     statistical error, the verdict) and the recommendation."""
     head = ["series", "kind", "value", "runs", "CPU s / strain"] + [
-        f"{name}" for name in OBSERVABLES] + ["verdict"]
+        f"{name}" for name in OBSERVABLES] + ["verdict", "P_bal / P_in"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, row in table.iterrows():
         cells = [row["series"], row["kind"], str(row["value"])]
         if row["kind"] == "threshold":
             cells += ["", ""]
             cells += [f"σ = {row[f'{n}_error']:.2g}" for n in OBSERVABLES]
-            cells += [""]
+            cells += ["", ""]
         elif row["status"] != "ok":
             cells += [f"{_count(row)}", row["status"]] + [""] * len(OBSERVABLES) \
-                + [str(row.get("verdict") or "unstable")]
+                + [str(row.get("verdict") or "unstable"), ""]
         else:
             cells += [f"{_count(row)}", f"{row['cpu_per_strain']:.3g}"]
             if row["kind"] == "systematic":
@@ -675,6 +684,7 @@ def summary_markdown(table, recommendation):
             else:
                 cells += [f"{row[f'{n}_ratio']:.2f}" for n in OBSERVABLES]
                 cells += ["within" if row["kind"] == "reference" else ""]
+            cells.append(_power_cell(row))
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     lines.append(
@@ -685,7 +695,8 @@ def summary_markdown(table, recommendation):
         "(the interval straddles σ), unmarked where within (|dev| + 2 dev_err <= σ); "
         "a setting is within when every observable is, outside when one is. For the "
         "strain series and the reference: the (replica mean's) own statistical "
-        "error / σ.")
+        "error / σ. P_bal / P_in: the power balance's relative residual ± its error "
+        "(a diagnostic of the time step, not judged).")
     spread = _spread_check(table)
     if spread:
         lines.append("Replica spread: the error of the mean from the replicas' spread "
@@ -714,6 +725,13 @@ VERDICT_MARK = {"within": "", "outside": "**", "unresolved": "?"}
 def _count(row):
     replicas = row.get("replicas", 1)
     return "" if replicas is None or not np.isfinite(float(replicas)) else f"{int(replicas)}"
+
+
+def _power_cell(row):
+    value, err = row.get("power_residual", math.nan), row.get("power_residual_err", math.nan)
+    if value is None or not np.isfinite(float(value)):
+        return ""
+    return f"{float(value):.1e} ± {float(err):.0e}"
 
 
 def _observable_cell(row, name):

@@ -157,6 +157,9 @@ def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, jitter=0.0, **sett
         err = SIGMA1[name] / math.sqrt(strain)
         data[name] = ((), value * (1 + shift) + jitter * err)
         data[f"{name}_err"] = ((), err)
+    # the power balance's residual grows with the time step
+    data.update(power_in=((), 2.0), power_in_err=((), 0.02),
+                power_balance=((), 0.1 * attrs["dt"] ** 2), power_balance_err=((), 1e-4))
     path.parent.mkdir(parents=True, exist_ok=True)
     xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4")
     return str(path)
@@ -260,6 +263,8 @@ def test_table_deviations_errors_and_threshold(study):
     assert cheap["cpu_per_strain"] == pytest.approx(0.6 * heun["cpu_per_strain"])
     assert heun["cpu_per_strain"] == pytest.approx(1e-3 / (1e-2 * 0.1))
     assert heun["production_cpu_time"] == pytest.approx(heun["cpu_per_strain"] * 8)
+    assert heun["power_residual"] == pytest.approx(0.1 * 0.1 ** 2 / 2.0)
+    assert heun["power_residual_err"] == pytest.approx(1e-4 / math.sqrt(4) / 2.0)  # 4 replicas
 
 
 def test_recommendation_is_the_cheapest_within(study):
