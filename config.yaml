@@ -94,7 +94,7 @@ scales:
       gammadot: 1.0e-2
       warmup_strain: 0.5
       sample_interval: 0.01
-      replicas: 4
+      replicas: 8
       reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
                   N: 256}
       vary:

@@ -559,19 +559,29 @@ def _row(series, kind, value, paths, record, ref, same):
 def standard_errors(table, standard_strain):
     """Statistical error of each observable in a standard run (production
     strain ``standard_strain``): the error of one run (``_run_err``: with
-    replicas their rms) of the longest of the strain series and the reference
-    (with a finite error), scaled by ``sqrt(strain / standard_strain)``."""
-    picked = table[(table["kind"].isin(["statistical", "reference"]))
+    replicas their rms) of the longest strain, scaled by ``sqrt(strain /
+    standard_strain)``; where several settings ran that long at the
+    reference's ``N`` (the reference and the time-step and tolerance series:
+    the same scene, so the same statistics to first order) the median of
+    their errors, so that the yardstick does not rest on the few reference
+    runs alone (the median keeps a setting far off, with other fluctuations,
+    from moving it)."""
+    picked = table[(table["kind"].isin(["statistical", "reference", "systematic"]))
                    & (table["status"] == "ok")]
+    reference = table[table["kind"] == "reference"]
+    if len(reference):
+        picked = picked[picked["N"].astype(float) == float(reference["N"].iloc[0])]
+    picked = picked.drop_duplicates("path")
     out = {}
     for name in OBSERVABLES:
         finite = picked[np.isfinite(picked[f"{name}_run_err"].astype(float))]
         if not len(finite):
             out[name] = math.nan
             continue
-        longest = finite.loc[finite["production_strain"].astype(float).idxmax()]
-        out[name] = float(longest[f"{name}_run_err"]) * math.sqrt(
-            float(longest["production_strain"]) / float(standard_strain))
+        strain = finite["production_strain"].astype(float)
+        longest = finite[np.isclose(strain, strain.max(), rtol=1e-9, atol=0.0)]
+        out[name] = float(np.median(longest[f"{name}_run_err"].astype(float))) * math.sqrt(
+            float(strain.max()) / float(standard_strain))
     return out
 
 

@@ -143,10 +143,11 @@ REPLICAS = 4
 JITTER = (0.5, -0.5, 0.25, -0.25)
 
 
-def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, jitter=0.0, **settings):
+def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, jitter=0.0, err_scale=1.0,
+              **settings):
     """A synthetic run file: every observable at TRUE * (1 + shift) + jitter
-    times its error, with the error SIGMA1 / sqrt(strain), and CPU times for
-    its steps."""
+    times its error, with the error err_scale SIGMA1 / sqrt(strain), and CPU
+    times for its steps."""
     attrs = dict(REFERENCE, gammadot=1e-2, warmup_strain=0.5, **settings)
     attrs["production_strain"] = strain
     steps = (0.5 + strain) / (attrs["gammadot"] * attrs["dt"])
@@ -154,7 +155,7 @@ def write_run(path, shift=0.0, strain=8.0, cpu_per_step=1e-3, jitter=0.0, **sett
                  cpu_time=steps * cpu_per_step + 1.0, wall_time=1.0)
     data = {}
     for name, value in TRUE.items():
-        err = SIGMA1[name] / math.sqrt(strain)
+        err = err_scale * SIGMA1[name] / math.sqrt(strain)
         data[name] = ((), value * (1 + shift) + jitter * err)
         data[f"{name}_err"] = ((), err)
     # the power balance's residual grows with the time step
@@ -575,3 +576,21 @@ def test_replicas_set_the_standard_error_and_the_spread_check(study):
 ])
 def test_verdict_rule(dev, dev_err, expected):
     assert cost.verdict(dev, dev_err, 1.0) == expected
+
+
+def test_standard_error_is_the_median_over_settings_at_the_reference_N(tmp_path):
+    """sigma_std from every run of the longest strain at the reference's N
+    (median of their errors): a reference with twice the error of three time
+    steps does not set it, nor does another N with five times, nor a shorter
+    strain run."""
+    ref = [write_run(tmp_path / f"ref{k}.nc", err_scale=2.0) for k in range(2)]
+    plan = [{"series": "dt-heun", "value": f"{dt:g}", "settings": {},
+             "paths": [write_run(tmp_path / f"dt{dt}.nc", dt=dt)]} for dt in (0.05, 0.1, 0.2)]
+    plan.append({"series": "N", "value": "512", "settings": {},
+                 "paths": [write_run(tmp_path / "N512.nc", N=512, err_scale=5.0)]})
+    plan.append({"series": "strain", "value": "1", "settings": {},
+                 "paths": [write_run(tmp_path / "s1.nc", strain=1.0, err_scale=3.0)]})
+    table = cost.cost_table(plan, ref, standard_strain=1.0)
+    standard = table[table["kind"] == "threshold"].iloc[0]
+    for name in OBS:  # median of (2, 1, 1, 1) run errors of strain 8, times sqrt(8)
+        assert standard[f"{name}_error"] == pytest.approx(SIGMA1[name])
