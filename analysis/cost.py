@@ -37,13 +37,23 @@ reference is in the table as well: with the same seed and settings these
 runs are the first part of the reference's trajectory, so it shows how far a
 short run's mean is from the long run's, transients included).
 
+Each systematic setting and the reference may run as several independent
+replicas (different seeds, ``combine_replicas``): the table holds their mean
+and its error; a deviation's error falls as ``1 / sqrt(replicas)``.
+
 The yardstick is the statistical error of the scale's standard run
-(``standard_errors``): the error of the longest run of the strain series or
-the reference, scaled as ``err sqrt(strain / standard_strain)`` (errors of
-time averages fall as ``strain^-1/2``). The longest run is used because its
-blocking analysis reaches the longest blocks: the errors that short runs
-report for themselves are too small when the correlations are long (they are
-then flagged ``error_reliable = 0`` in the run files).
+(``standard_errors``): the error of one run of the longest strain, scaled as
+``err sqrt(strain / standard_strain)`` (errors of time averages fall as
+``strain^-1/2``), the median over the runs of that strain at the reference's
+``N``. The longest runs are used because their blocking analysis reaches the
+longest blocks: the errors that short runs report for themselves are too
+small when the correlations are long (they are then flagged
+``error_reliable = 0`` in the run files).
+
+A setting is judged per observable (``verdict``): ``within`` when ``|dev| +
+2 dev_err`` stays at or below the yardstick, ``outside`` when ``|dev| - 2
+dev_err`` exceeds it, else ``unresolved``; ``recommend`` takes only settings
+within.
 """
 import dataclasses
 import json
