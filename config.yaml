@@ -62,9 +62,10 @@ scales:
     N: 256
     N_large: 512
     dt: 0.1
+    # Heun at dt = 0.1 and tolerance 1e-8: within the statistical error in
+    # both replica cost studies (docs/cost-study.md, "Current verdicts"); 1e-8
+    # is 15 % cheaper than 1e-10.
     integrator: heun
-    # 1e-8: within the statistical error in the cost studies, 15 % cheaper
-    # than 1e-10 (docs/cost-study.md).
     contact_tolerance: 1.0e-8
     seed: 1
     warmup_strain: 0.5
@@ -94,7 +95,7 @@ scales:
       gammadot: 1.0e-2
       warmup_strain: 0.5
       sample_interval: 0.01
-      replicas: 8
+      replicas: 4
       reference: {dt: 0.0125, integrator: heun, contact_tolerance: 1.0e-12, strain: 8.0,
                   N: 256}
       vary:
