@@ -257,9 +257,11 @@ def command_line(words=None, most=12):
     long list of input files shortened: an aggregate of the paper scale
     names thousands of run files."""
     if words is None:
-        words = [Path(sys.argv[0]).name if sys.argv else "python", *sys.argv[1:]]
-        if words[0] == "__main__.py":
-            words[0] = "python -m analysis"
+        program = Path(sys.argv[0]) if sys.argv and sys.argv[0] else Path("python")
+        # python -m PACKAGE runs PACKAGE/__main__.py
+        name = (f"python -m {program.parent.name}" if program.name == "__main__.py"
+                else program.name)
+        words = [name, *sys.argv[1:]]
     words = list(words)
     if len(words) > most:
         words = words[:most] + [f"... ({len(words) - most} more arguments)"]

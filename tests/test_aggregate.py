@@ -2,6 +2,7 @@
 that ``xarray`` can select by scene, CF ``units``/``long_name`` on its
 coordinates and ``source``/``history`` on every file written."""
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ import xarray as xr
 
 from analysis.__main__ import main as analysis_main
 from analysis.aggregate import (COORDINATE_ATTRIBUTES, SCENE_COORDINATES, AggregationError,
-                                aggregate, open_runs, select, stamp, write_runs)
+                                aggregate, command_line, open_runs, select, stamp,
+                                write_runs)
 from engine.output import build_dataset
 
 #: (alpha, phi, gammadot, mu, N) of the fake runs; p = a known function of them.
@@ -48,7 +50,7 @@ def test_run_files_carry_cf_source_and_history(run_files):
 
 def test_runs_file_is_selectable_by_scene(run_files, tmp_path):
     path = tmp_path / "runs.nc"
-    write_runs(aggregate(run_files), path)
+    write_runs(aggregate(run_files), path, command="python -m analysis aggregate runs.nc")
     with xr.open_dataset(path, engine="netcdf4") as grid:
         assert tuple(grid["p"].dims) == SCENE_COORDINATES
         for scene in SCENES:
@@ -63,7 +65,7 @@ def test_runs_file_is_selectable_by_scene(run_files, tmp_path):
         assert grid["p"].attrs["units"] == "k_e d_s^-3"
         assert grid["wall_time"].attrs["units"] == "s"
         assert grid.attrs["source"].startswith("shearjam ")
-        assert "aggregate" in grid.attrs["history"] or "pytest" in grid.attrs["history"]
+        assert grid.attrs["history"].endswith(": python -m analysis aggregate runs.nc")
 
 
 def test_table_round_trips_through_the_grid(run_files, tmp_path):
@@ -86,6 +88,15 @@ def test_two_runs_of_one_scene_are_refused(run_files, tmp_path):
     twin = fake_run(tmp_path / "twin.nc", SCENES[1], seed=2)
     with pytest.raises(AggregationError, match="run1.nc and .*twin.nc are runs of the same"):
         aggregate(run_files + [twin])
+
+
+def test_command_line_names_the_program_and_shortens_long_lists(monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["/x/analysis/__main__.py", "aggregate", "out.nc"])
+    assert command_line() == "python -m analysis aggregate out.nc"
+    monkeypatch.setattr(sys, "argv", ["/usr/bin/snakemake", "--cores", "2"])
+    assert command_line() == "snakemake --cores 2"
+    words = ["python -m analysis", "aggregate", "out.nc"] + [f"run{k}.nc" for k in range(20)]
+    assert command_line(words).endswith("run8.nc ... (11 more arguments)")
 
 
 def test_history_is_appended(run_files):
