@@ -40,7 +40,12 @@ def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_le
     semi-major axis) do not overlap, or, for spheroids, the plane normal to
     the centre line separates it (``contact.separated_along_centre_line``).
     No branch depends on the data (``&`` on booleans), so that
-    ``screen_pairs`` has none."""
+    ``screen_pairs`` has none.
+
+    The per-pair helpers take the arrays of the records (``engine.records``)
+    one by one, unpacked by the kernel that loops over the pairs: a record
+    field read inside the pair loop costs numba an atomic reference count
+    increment and decrement per array and pair (docs/performance.md)."""
     i = first[k]
     j = partner[k]
     rx, ry, rz, image_y = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2],
@@ -56,20 +61,22 @@ def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_le
 
 
 @kernel(inline="always")
-def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-                 box_length, offset, tolerance, spheroid):
-    """Geometry of listed pair ``k``.
+def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam, params,
+                 offset, spheroid):
+    """Geometry of listed pair ``k`` (arguments as in ``pair_separation``;
+    ``params`` a ``records.Params``).
 
     Returns ``(delta, grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz,
     image_y, iterations)``. Only pairs in contact (``delta < 1``) get their
     geometry: when ``pair_separation`` proves the pair apart ``delta = inf``
     and the solve is skipped, and a spheroid solve stops as soon as it proves
     ``delta >= 1`` (``delta`` is then only a lower bound). Updates the pair's
-    warm-start ``lam`` whenever a spheroid solve runs to convergence (an
+    warm-start ``pair_lam`` whenever a spheroid solve runs to convergence (an
     early exit keeps the old one).
     """
     rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis, semi_major,
-                                                semi_minor, box_length, offset, spheroid)
+                                                semi_minor, params.box_length, offset,
+                                                spheroid)
     if not near:
         return (np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rx, ry, rz, image_y, 0)
     i = first[k]
@@ -78,7 +85,7 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
             rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
             axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j],
-            pair_lam[k], tolerance, 1.0)
+            pair_lam[k], params.tolerance, 1.0)
         pair_lam[k] = lam
         return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations)
     delta, gx, gy, gz, ax, ay, az = sphere_contact(rx, ry, rz, semi_major[i],
@@ -104,10 +111,14 @@ def cap_tangential(fx, fy, fz, nx, ny, nz, limit):
 
 
 @kernel(inline="always")
-def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
-    """``F_dis = -k_d vC``, its part perpendicular to the normal (along
-    ``grad delta``) capped at ``mu |F_el|`` when ``capped``; ``elastic`` is
+def dissipative_force(contact_velocity, grad, elastic, params, capped):
+    """``F_dis = -k_d vC`` (``contact_velocity`` the 3-tuple ``vC``), its
+    part perpendicular to the normal (along ``grad`` = ``grad delta``, a
+    3-tuple) capped at ``mu |F_el|`` when ``capped``; ``elastic`` is
     ``-k_e (1 - delta)`` so that ``F_el = elastic * grad``."""
+    vcx, vcy, vcz = contact_velocity
+    gx, gy, gz = grad
+    k_d, mu = params.k_d, params.mu
     dx = -k_d * vcx
     dy = -k_d * vcy
     dz = -k_d * vcz
@@ -120,11 +131,12 @@ def dissipative_force(vcx, vcy, vcz, gx, gy, gz, elastic, k_d, mu, capped):
 
 
 @kernel(inline="always")
-def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
-                     shear_velocity):
+def contact_velocity(i, j, geometry, vel, omega, shear_velocity):
     """``vC = v_i(r_C) - v_j(r_C)`` split as ``(v_ij, vR_ij)`` (docs/model.md eq. (5.10)):
     ``v_ij = v_i - v_j`` with the image shift and
-    ``vR_ij = w_i x (r_C - r_i) - w_j x (r_C - r_j)``."""
+    ``vR_ij = w_i x (r_C - r_i) - w_j x (r_C - r_j)``; ``geometry`` is the
+    pair's ``pair_contact`` tuple."""
+    _, _, _, _, arm_x, arm_y, arm_z, rx, ry, rz, image_y, _ = geometry
     # arm of j: r_C - r_j = (r_C - r_i) - r
     bx = arm_x - rx
     by = arm_y - ry
@@ -141,16 +153,15 @@ def contact_velocity(i, j, image_y, arm_x, arm_y, arm_z, rx, ry, rz, vel, omega,
 
 
 @kernel(inline="always")
-def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel,
-                          omega, shear_velocity, k_e, k_d, mu, capped):
+def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, capped):
     """Force on ``i`` and torques on ``i`` and ``j`` of a pair in contact, from
-    its geometry (``pair_contact``). Returns ``(fx, fy, fz, tix, tiy, tiz,
-    tjx, tjy, tjz)``."""
-    elastic = -k_e * (1.0 - delta)
-    tx, ty, tz, qx, qy, qz = contact_velocity(i, j, image_y, ax, ay, az, rx, ry, rz, vel,
-                                              omega, shear_velocity)
-    dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz, elastic,
-                                   k_d, mu, capped)
+    its geometry (``pair_contact``) and the velocities. Returns
+    ``(fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz)``."""
+    delta, gx, gy, gz, ax, ay, az, rx, ry, rz, _, _ = geometry
+    elastic = -params.k_e * (1.0 - delta)
+    tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega, shear_velocity)
+    dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz), elastic,
+                                   params, capped)
     fx = elastic * gx + dx
     fy = elastic * gy + dy
     fz = elastic * gz + dz
@@ -186,33 +197,38 @@ def contact_force_torques(i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image
 
 
 #: Aspect ratio from which ``block_forces`` screens the pairs (see
-#: ``screen_pairs``). Measured, one thread, N = 1024, phi = 0.65, sheared
-#: steady state: screening loses 5-7 % at alpha = 1.02, 1.2 and 1.5 and
-#: gains 4 % at 1.75 and 10 % at 2.
+#: ``screen_pairs``): below it screening costs more than it saves (measured:
+#: docs/performance.md, "Pair screening").
 SCREEN_MIN_ALPHA = 1.75
 
 
 @kernel(inline="always")
-def screen_pairs(lo, hi, end, first, partner, pos, axis, semi_major, semi_minor,
-                 box_length, offset, spheroid, touching, candidates):
-    """List in ``candidates[lo:]``, in increasing order, the pairs ``lo ..
-    hi - 1`` a block pass must visit: its own pairs (partner below ``end``)
-    that may touch (``pair_separation``), and the crossing ones (partner at
-    or above ``end``) that ``touching`` marks. Returns the end of the list.
+def screen_pairs(start, end, pairs, config, bodies, params, scratch, spheroid):
+    """List in ``scratch.candidates[lo:]``, in increasing order, the pairs of
+    the rows of particles ``start .. end - 1`` (pairs ``lo = row_start[start]
+    .. row_start[end] - 1``) a block pass must visit: its own pairs (partner
+    below ``end``) that may touch (``pair_separation``), and the crossing
+    ones (partner at or above ``end``) that ``scratch.touching`` marks. Returns
+    the end of the list.
 
-    Why a separate loop: whether a pair may touch is a coin toss (at
-    alpha = 2, phi = 0.65 in the sheared steady state, 27 % of the listed
-    pairs are out of reach, 37 % separated by the centre-line plane, 36 %
-    left), and a mispredicted branch costs about as much as the test. Here
-    nothing branches on the data, and the pass over the list meets mostly
-    pairs in contact. That pays only where many listed pairs are apart: an
-    alpha = 2 step got 10 % faster on one thread (8.6e5 -> 9.5e5
-    particle-steps/s; not on two), while alpha = 1.02 to 1.5 got 5 to 7 %
-    slower and spheres 20 % (one comparison decides a sphere pair, and most
-    listed pairs of rounder particles are in contact). Hence
-    ``SCREEN_MIN_ALPHA``. Screening changes no result: the pairs it drops
-    are those ``pair_contact`` would reject (tested). Pairs that cross thread blocks are not screened
-    (it gained nothing there)."""
+    Why a separate loop: whether a pair may touch is a coin toss for slender
+    particles (about a quarter of the listed pairs out of reach, a third
+    separated by the centre-line plane), and a mispredicted branch costs
+    about as much as the test. Here nothing branches on the data, and the
+    pass over the list meets mostly pairs in contact. That pays only where
+    many listed pairs are apart (slender particles); for rounder ones and
+    spheres most listed pairs are in contact and the extra loop is a loss
+    (docs/performance.md). Hence ``SCREEN_MIN_ALPHA``. Screening changes no
+    result: the pairs it drops are those ``pair_contact`` would reject
+    (tested). Pairs that cross thread blocks are not screened (it gained
+    nothing there)."""
+    first, partner, touching, candidates = (pairs.first, pairs.partner, scratch.touching,
+                                            scratch.candidates)
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    box_length = params.box_length
+    lo = pairs.row_start[start]
+    hi = pairs.row_start[end]
     count = lo
     for k in range(lo, hi):
         own = partner[k] < end
@@ -251,29 +267,35 @@ def block_plan(first, partner, n, blocks):
 
 
 @kernel
-def _crossing_pair_share(crossing, share, shares, first, partner, pos, vel, omega,
-                         axis, semi_major, semi_minor, pair_lam, box_length, offset,
-                         gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                         pair_force, pair_torque_i, pair_torque_j):
-    """``cross_block_pair_forces`` for share ``share`` of ``shares``: the
-    runs ``share, share + shares, ...`` of ``PAIR_RUN`` consecutive entries
-    of ``crossing`` (a serial loop: as the body of a parallel loop it would
-    pay numba's reference counting on every pair)."""
-    shear_velocity = gammadot * box_length
+def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
+    """``cross_block_pair_forces`` for share ``share`` of the ``shares``
+    (one per block of ``scratch.bounds``): the runs ``share, share + shares,
+    ...`` of ``PAIR_RUN`` consecutive entries of ``scratch.crossing`` (a serial
+    loop: as the body of a parallel loop it would pay numba's reference
+    counting on every pair)."""
+    crossing, touching = scratch.crossing, scratch.touching
+    pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
+                                                scratch.pair_torque_j)
+    first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    shares = scratch.bounds.shape[0] - 1
+    shear_velocity = params.gammadot * params.box_length
     count = crossing.shape[0]
     iterations_total = 0
     for run_start in range(share * PAIR_RUN, count, shares * PAIR_RUN):
         for m in range(run_start, min(count, run_start + PAIR_RUN)):
             k = crossing[m]
-            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
-                pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                             pair_lam, box_length, offset, tolerance, spheroid)
-            iterations_total += iterations
+            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                    pair_lam, params, offset, spheroid)
+            delta = geometry[0]
+            iterations_total += geometry[11]
             touching[k] = delta < 1.0
             if delta < 1.0:
                 fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                    first[k], partner[k], delta, gx, gy, gz, ax, ay, az, rx, ry, rz,
-                    image_y, vel, omega, shear_velocity, k_e, k_d, mu, capped)
+                    first[k], partner[k], geometry, vel, omega, shear_velocity, params,
+                    capped)
                 pair_force[k, 0] = fx
                 pair_force[k, 1] = fy
                 pair_force[k, 2] = fz
@@ -294,41 +316,43 @@ PAIR_RUN = 64
 
 
 @kernel(parallel=True)
-def cross_block_pair_forces(crossing, shares, first, partner, pos, vel, omega, axis,
-                            semi_major, semi_minor, pair_lam, box_length, offset,
-                            gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                            pair_force, pair_torque_i, pair_torque_j):
-    """Terms of the pairs listed in ``crossing`` (those whose members lie in
-    different blocks), in parallel, dealt to ``shares`` tasks (one per
-    thread): ``touching[k]`` says whether pair ``k`` is in contact, and only
-    then are its force on ``i`` and torques on ``i`` and ``j`` written. Other
-    pairs are left as they were. Returns the number of contact-solver
-    iterations (0 for spheres)."""
+def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, capped):
+    """Terms of the pairs listed in ``scratch.crossing`` (those whose members
+    lie in different blocks of ``scratch.bounds``), in parallel, dealt to one
+    task per block: ``scratch.touching[k]`` says whether pair ``k`` is in
+    contact, and only then are its force on ``i`` and torques on ``i`` and
+    ``j`` written (``scratch.pair_*``). Other pairs are left as they were.
+    Returns the number of contact-solver iterations (0 for spheres)."""
     iterations = 0
-    for share in nb.prange(shares):
-        iterations += _crossing_pair_share(
-            crossing, share, shares, first, partner, pos, vel, omega, axis, semi_major,
-            semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-            spheroid, capped, touching, pair_force, pair_torque_i, pair_torque_j)
+    for share in nb.prange(scratch.bounds.shape[0] - 1):
+        iterations += _crossing_pair_share(share, pairs, config, bodies, params, scratch,
+                                           spheroid, capped)
     return iterations
 
 
 @kernel
-def block_forces(block, block_bounds, first, partner, row_start, col_start, col_pair,
-                 pos, vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
-                 offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                 candidates, pair_force, pair_torque_i, pair_torque_j, force, torque):
-    """Totals of the particles of block ``block`` of ``block_bounds`` (see
-    the comment above): the stored terms of crossing pairs, and a serial pass
-    over the block's own pairs. Returns the solver iterations of that pass.
-    ``candidates`` is scratch with one entry per listed pair for
-    ``screen_pairs`` (a block writes only its own rows' entries), or empty:
-    then no pair is screened out beforehand (``System`` screens only scenes
-    with ``alpha >= SCREEN_MIN_ALPHA``)."""
+def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
+    """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
+    the comment above), into ``config.force`` and ``config.torque``: the
+    stored terms of crossing pairs, and a serial pass over the block's own
+    pairs. Returns the solver iterations of that pass. ``scratch.candidates``
+    is scratch with one entry per listed pair for ``screen_pairs`` (a block
+    writes only its own rows' entries), or empty: then no pair is screened
+    out beforehand (``System`` screens only scenes with ``alpha >=
+    SCREEN_MIN_ALPHA``)."""
+    first, partner, col_start, col_pair = (pairs.first, pairs.partner, pairs.col_start,
+                                           pairs.col_pair)
+    touching, candidates = scratch.touching, scratch.candidates
+    pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
+                                                scratch.pair_torque_j)
+    force, torque = config.force, config.torque
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
     # The bounds are read here, not passed in as two integers: that made
-    # numba's code for the pair loop twice as slow (measured, numba 0.68).
-    start = block_bounds[block]
-    end = block_bounds[block + 1]
+    # numba's code for the pair loop much slower (docs/performance.md).
+    start = scratch.bounds[block]
+    end = scratch.bounds[block + 1]
     for p in range(start, end):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
@@ -349,17 +373,16 @@ def block_forces(block, block_bounds, first, partner, row_start, col_start, col_
         torque[p, 0] = tx
         torque[p, 1] = ty
         torque[p, 2] = tz
-    shear_velocity = gammadot * box_length
+    shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
     # Slender spheroids visit only the pairs screened into ``candidates``;
     # spheres and near-spheres (``candidates`` empty) visit all.
     screened = spheroid and candidates.shape[0] > 0
-    visit_end = row_start[end]
+    visit_end = pairs.row_start[end]
     if screened:
-        visit_end = screen_pairs(row_start[start], visit_end, end, first, partner, pos,
-                                 axis, semi_major, semi_minor, box_length, offset,
-                                 spheroid, touching, candidates)
-    for m in range(row_start[start], visit_end):
+        visit_end = screen_pairs(start, end, pairs, config, bodies, params, scratch,
+                                 spheroid)
+    for m in range(pairs.row_start[start], visit_end):
         k = candidates[m] if screened else m
         i = first[k]
         j = partner[k]
@@ -372,14 +395,12 @@ def block_forces(block, block_bounds, first, partner, row_start, col_start, col_
                 torque[i, 1] += pair_torque_i[k, 1]
                 torque[i, 2] += pair_torque_i[k, 2]
             continue
-        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations) = \
-            pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                         pair_lam, box_length, offset, tolerance, spheroid)
-        iterations_total += iterations
-        if delta < 1.0:
+        geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                pair_lam, params, offset, spheroid)
+        iterations_total += geometry[11]
+        if geometry[0] < 1.0:
             fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                i, j, delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, vel, omega,
-                shear_velocity, k_e, k_d, mu, capped)
+                i, j, geometry, vel, omega, shear_velocity, params, capped)
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
@@ -396,38 +417,32 @@ def block_forces(block, block_bounds, first, partner, row_start, col_start, col_
 
 
 @kernel(parallel=True)
-def sum_pair_forces(block_bounds, first, partner, row_start, col_start, col_pair, pos,
-                    vel, omega, axis, semi_major, semi_minor, pair_lam, box_length,
-                    offset, gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                    touching, candidates, pair_force, pair_torque_i, pair_torque_j, force,
-                    torque):
-    """Forces and torques on every particle, one block per parallel task,
-    after ``cross_block_pair_forces`` with the crossing pairs of the same
-    ``block_bounds``. Returns the solver iterations of the pairs within
-    blocks."""
+def sum_pair_forces(pairs, config, bodies, params, scratch, spheroid, capped):
+    """Forces and torques on every particle (into ``config.force`` and
+    ``config.torque``), one block of ``scratch.bounds`` per parallel task, after
+    ``cross_block_pair_forces`` with the same ``scratch``. Returns the solver
+    iterations of the pairs within blocks."""
     iterations = 0
-    for block in nb.prange(block_bounds.shape[0] - 1):
-        iterations += block_forces(block, block_bounds, first,
-                                   partner, row_start, col_start, col_pair, pos, vel,
-                                   omega, axis, semi_major, semi_minor, pair_lam,
-                                   box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-                                   spheroid, capped, touching, candidates, pair_force,
-                                   pair_torque_i,
-                                   pair_torque_j, force, torque)
+    for block in nb.prange(scratch.bounds.shape[0] - 1):
+        iterations += block_forces(block, pairs, config, bodies, params, scratch,
+                                   spheroid, capped)
     return iterations
 
 
 @kernel
-def elastic_energy(first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-                   box_length, offset, k_e, tolerance, spheroid):
+def elastic_energy(pairs, config, bodies, params, spheroid):
     """Total elastic energy ``sum_contacts k_e (1 - delta)^2 / 2`` and the
-    number of contacts."""
+    number of contacts (updates ``pairs.lam``: pass a copy)."""
     spheroid = literally(spheroid)
+    k_e = params.k_e
+    first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
     energy = 0.0
     contacts = 0
     for k in range(first.shape[0]):
-        delta = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                             pair_lam, box_length, offset, tolerance, spheroid)[0]
+        delta = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
+                             params, offset, spheroid)[0]
         if delta < 1.0:
             energy += 0.5 * k_e * (1.0 - delta) ** 2
             contacts += 1

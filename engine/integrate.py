@@ -43,6 +43,7 @@ from .box import advance_offset
 from .forces import block_forces, cross_block_pair_forces, sum_pair_forces
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
+from .records import Configuration
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
 
@@ -64,36 +65,28 @@ def symmetry_axes(quat, axis):
 
 
 @kernel
-def evaluate_forces(pos, vel, omega, quat, axis, semi_major, semi_minor, row_start,
-                    partner, first, col_start, col_pair, block_bounds, crossing, pair_lam,
-                    touching, candidates, pair_work, box_length, offset, gammadot, k_e,
-                    k_d, mu, tolerance, spheroid, capped, force, torque):
-    """Forces and torques on every particle (and the symmetry axes into
-    ``axis``). Returns solver iterations.
+def evaluate_forces(pairs, config, bodies, params, scratch, spheroid, capped):
+    """Forces and torques on every particle of ``config`` (a
+    ``records.Configuration``: into its ``force`` and ``torque``, and for
+    spheroids its symmetry axes into ``axis``). Returns solver iterations.
 
-    The particles are cut into the blocks ``block_bounds`` (one per thread;
-    ``forces.block_plan``): the ``crossing`` pairs first, in parallel, into
-    ``pair_work`` and ``touching``, then each block's totals. The result does
-    not depend on the blocks. ``candidates`` is the scratch of the block
-    passes' pair screening, or empty for none (``forces.block_forces``).
+    The particles are cut into the blocks ``scratch.bounds`` (one per
+    thread; ``forces.block_plan``): the ``crossing`` pairs first, in
+    parallel, then each block's totals. The result does not depend on the
+    blocks. ``scratch.candidates`` is the scratch of the block passes' pair
+    screening, or empty for none (``forces.block_forces``).
 
     ``spheroid`` and ``capped`` are compiled as literals: one machine-code
     variant per combination, with the other branches removed."""
     spheroid, capped = literally(spheroid), literally(capped)
     if spheroid:
-        symmetry_axes(quat, axis)
+        symmetry_axes(config.quat, config.axis)
     iterations = 0
-    if crossing.shape[0] > 0:
-        iterations += cross_block_pair_forces(
-            crossing, block_bounds.shape[0] - 1, first, partner, pos, vel, omega, axis,
-            semi_major, semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-            tolerance, spheroid, capped, touching, pair_work[0], pair_work[1],
-            pair_work[2])
-    iterations += sum_pair_forces(block_bounds, first, partner, row_start, col_start,
-                                  col_pair, pos, vel, omega, axis, semi_major, semi_minor,
-                                  pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                                  tolerance, spheroid, capped, touching, candidates,
-                                  pair_work[0], pair_work[1], pair_work[2], force, torque)
+    if scratch.crossing.shape[0] > 0:
+        iterations += cross_block_pair_forces(pairs, config, bodies, params, scratch,
+                                              spheroid, capped)
+    iterations += sum_pair_forces(pairs, config, bodies, params, scratch, spheroid,
+                                  capped)
     return iterations
 
 
@@ -109,8 +102,10 @@ def body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial,
 
 @kernel(inline="always")
 def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
-    """Body-frame angular velocity ``w~`` of particle ``i`` and its rate
-    from Euler's equations under the lab torque."""
+    """Body-frame angular velocity ``w~`` of particle ``i`` (orientation
+    ``q``) and its rate from Euler's equations under the lab torque. (The
+    per-particle helpers take arrays, not records: see
+    ``forces.pair_separation``.)"""
     wx, wy, wz = rotate_to_body(q, omega[i, 0], omega[i, 1], omega[i, 2])
     tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
     ax, ay, az = body_angular_acceleration(wx, wy, wz, tx, ty, tz, inertia_axial[i],
@@ -119,34 +114,48 @@ def body_frame_start(i, q, omega, torque, inertia_axial, inertia_transverse):
 
 
 @kernel(inline="always")
-def predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p):
+def predict_spin(i, q, spin, spin_rate, dt, spin_end, omega_p):
     """Euler prediction ``w~ + dt dw~/dt`` of the body-frame angular velocity
-    at the end of the step (kept in ``body_rates`` 10-12) and its lab-frame
-    value at the orientation ``q`` (into ``omega_p``)."""
+    (``spin``, rate ``spin_rate``: 3-tuples) at the end of the step (into
+    ``spin_end``, ``Scratch.spin_end``) and its lab-frame value at the
+    orientation ``q`` (into ``omega_p``)."""
+    wx, wy, wz = spin
+    ax, ay, az = spin_rate
     px = wx + dt * ax
     py = wy + dt * ay
     pz = wz + dt * az
-    body_rates[i, 10] = px
-    body_rates[i, 11] = py
-    body_rates[i, 12] = pz
+    spin_end[i, 0] = px
+    spin_end[i, 1] = py
+    spin_end[i, 2] = pz
     lx, ly, lz = rotate_to_lab(q, px, py, pz)
     omega_p[i, 0] = lx
     omega_p[i, 1] = ly
     omega_p[i, 2] = lz
 
 
-# -- The stages of a step, each for the particles start .. end - 1 --------------
+# -- The stages of a step, each for the particles of block ``block`` -------------
+#
+# ``now`` is the configuration at the start of the step (updated in place to
+# its end); ``predicted`` the second configuration of the step, whose arrays
+# are those of ``scratch`` (``advance``); ``scratch.bounds`` the blocks.
 
 
 @kernel
-def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
-                 inertia_axial, inertia_transverse, spheroid, pos_p, vel_p, omega_p,
-                 quat_p, axis_p, body_rates):
-    """Euler predictor. For spheroids stores, per particle, the body-frame
-    angular velocity and its rate and the quaternion rate at the start
-    (``body_rates``: 0-2 w~, 3-5 dw~/dt, 6-9 dq/dt), and the predicted
-    symmetry axis."""
-    for i in range(start, end):
+def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
+    """Euler predictor into ``predicted``. For spheroids stores, per
+    particle, the body-frame angular velocity and its rate and the quaternion
+    rate at the start (``scratch.spin``, ``spin_rate``, ``quat_rate``), and
+    the predicted symmetry axis."""
+    pos, vel, omega, quat = now.pos, now.vel, now.omega, now.quat
+    force, torque = now.force, now.torque
+    pos_p, vel_p, omega_p = predicted.pos, predicted.vel, predicted.omega
+    quat_p, axis_p = predicted.quat, predicted.axis
+    spin, spin_rate, quat_rate = scratch.spin, scratch.spin_rate, scratch.quat_rate
+    spin_end = scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
+    dt = params.dt
+    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             pos_p[i, d] = pos[i, d] + dt * vel[i, d]
@@ -156,16 +165,16 @@ def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
             wx, wy, wz, ax, ay, az = body_frame_start(i, q, omega, torque, inertia_axial,
                                                       inertia_transverse)
             q0, q1, q2, q3 = quaternion_rate(q, wx, wy, wz)
-            body_rates[i, 0] = wx
-            body_rates[i, 1] = wy
-            body_rates[i, 2] = wz
-            body_rates[i, 3] = ax
-            body_rates[i, 4] = ay
-            body_rates[i, 5] = az
-            body_rates[i, 6] = q0
-            body_rates[i, 7] = q1
-            body_rates[i, 8] = q2
-            body_rates[i, 9] = q3
+            spin[i, 0] = wx
+            spin[i, 1] = wy
+            spin[i, 2] = wz
+            spin_rate[i, 0] = ax
+            spin_rate[i, 1] = ay
+            spin_rate[i, 2] = az
+            quat_rate[i, 0] = q0
+            quat_rate[i, 1] = q1
+            quat_rate[i, 2] = q2
+            quat_rate[i, 3] = q3
             qp = quat_p[i]
             qp[0] = q[0] + dt * q0
             qp[1] = q[1] + dt * q1
@@ -173,7 +182,7 @@ def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
             qp[3] = q[3] + dt * q3
             normalise(qp)
             set_symmetry_axis(i, qp, axis_p)
-            predict_spin(i, qp, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p)
+            predict_spin(i, qp, (wx, wy, wz), (ax, ay, az), dt, spin_end, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):
@@ -181,16 +190,24 @@ def heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
 
 
 @kernel
-def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, force_p,
-                 torque_p, mass, inertia_axial, inertia_transverse, spheroid, vel_p,
-                 quat_p, body_rates, build_pos, strain_since_build):
+def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, spheroid):
     """Trapezoidal corrector from the start and predicted derivatives; the
-    symmetry axes of the new orientations. Returns the largest squared
-    non-affine displacement since the neighbour build
-    (``strain_since_build``: at the end of the step)."""
-    half = 0.5 * dt
+    symmetry axes of the new orientations. Writes the largest squared
+    non-affine displacement since the neighbour build (at ``build_pos``;
+    ``predicted.strain``: at the end of the step) into
+    ``scratch.block_displacement[block]``."""
+    pos, vel, omega, quat, axis = now.pos, now.vel, now.omega, now.quat, now.axis
+    force, torque = now.force, now.torque
+    vel_p, quat_p = predicted.vel, predicted.quat
+    force_p, torque_p = predicted.force, predicted.torque
+    spin, spin_rate, quat_rate = scratch.spin, scratch.spin_rate, scratch.quat_rate
+    spin_end = scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
+    strain_since_build = predicted.strain
+    half = 0.5 * params.dt
     largest = 0.0
-    for i in range(start, end):
+    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             pos[i, d] += half * (vel[i, d] + vel_p[i, d])
@@ -199,7 +216,7 @@ def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, for
                                                               strain_since_build))
         if spheroid:
             qp = quat_p[i]
-            pwx, pwy, pwz = body_rates[i, 10], body_rates[i, 11], body_rates[i, 12]
+            pwx, pwy, pwz = spin_end[i, 0], spin_end[i, 1], spin_end[i, 2]
             tx, ty, tz = rotate_to_body(qp, torque_p[i, 0], torque_p[i, 1],
                                         torque_p[i, 2])
             ax, ay, az = body_angular_acceleration(pwx, pwy, pwz, tx, ty, tz,
@@ -207,15 +224,15 @@ def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, for
                                                    inertia_transverse[i])
             p0, p1, p2, p3 = quaternion_rate(qp, pwx, pwy, pwz)
             q = quat[i]
-            q[0] += half * (body_rates[i, 6] + p0)
-            q[1] += half * (body_rates[i, 7] + p1)
-            q[2] += half * (body_rates[i, 8] + p2)
-            q[3] += half * (body_rates[i, 9] + p3)
+            q[0] += half * (quat_rate[i, 0] + p0)
+            q[1] += half * (quat_rate[i, 1] + p1)
+            q[2] += half * (quat_rate[i, 2] + p2)
+            q[3] += half * (quat_rate[i, 3] + p3)
             normalise(q)
             set_symmetry_axis(i, q, axis)
-            wx = body_rates[i, 0] + half * (body_rates[i, 3] + ax)
-            wy = body_rates[i, 1] + half * (body_rates[i, 4] + ay)
-            wz = body_rates[i, 2] + half * (body_rates[i, 5] + az)
+            wx = spin[i, 0] + half * (spin_rate[i, 0] + ax)
+            wy = spin[i, 1] + half * (spin_rate[i, 1] + ay)
+            wz = spin[i, 2] + half * (spin_rate[i, 2] + az)
             lx, ly, lz = rotate_to_lab(q, wx, wy, wz)
             omega[i, 0] = lx
             omega[i, 1] = ly
@@ -224,21 +241,30 @@ def heun_correct(start, end, dt, pos, vel, omega, quat, axis, force, torque, for
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):
                 omega[i, d] += half * (torque[i, d] + torque_p[i, d]) * inv_i
-    return largest
+    scratch.block_displacement[block] = largest
 
 
 @kernel
-def verlet_first_half(start, end, dt, pos, vel, omega, quat, axis, force, torque, mass,
-                      inertia_axial, inertia_transverse, spheroid, vel_p, omega_p,
-                      body_rates, build_pos, strain_since_build):
-    """Half kick, drift, and the predicted velocities at the end of the step.
-    ``vel``/``omega`` become the mid-step values (``body_rates`` 0-2 holds the
-    mid-step body-frame angular velocity of spheroids), ``axis`` the new
-    symmetry axes. Returns the largest squared non-affine displacement since
-    the neighbour build (``strain_since_build``: at the end of the step)."""
+def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
+                      spheroid):
+    """Half kick, drift, and the predicted velocities at the end of the step
+    (into ``predicted.vel`` and ``predicted.omega``). ``now.vel`` and
+    ``now.omega`` become the mid-step values (``scratch.spin`` holds the
+    mid-step body-frame angular velocity of spheroids), ``now.axis`` the new
+    symmetry axes. Writes the largest squared non-affine displacement since
+    the neighbour build (at ``build_pos``; ``predicted.strain``: at the end
+    of the step) into ``scratch.block_displacement[block]``."""
+    pos, vel, omega, quat, axis = now.pos, now.vel, now.omega, now.quat, now.axis
+    force, torque = now.force, now.torque
+    vel_p, omega_p = predicted.vel, predicted.omega
+    spin, spin_end = scratch.spin, scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
+    strain_since_build = predicted.strain
+    dt = params.dt
     half = 0.5 * dt
     largest = 0.0
-    for i in range(start, end):
+    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             accel = force[i, d] * inv_m
@@ -254,40 +280,45 @@ def verlet_first_half(start, end, dt, pos, vel, omega, quat, axis, force, torque
             hx = wx + half * ax
             hy = wy + half * ay
             hz = wz + half * az
-            body_rates[i, 0] = hx
-            body_rates[i, 1] = hy
-            body_rates[i, 2] = hz
+            spin[i, 0] = hx
+            spin[i, 1] = hy
+            spin[i, 2] = hz
             rotate_by_body_angle(q, dt * hx, dt * hy, dt * hz)
             set_symmetry_axis(i, q, axis)
-            predict_spin(i, q, wx, wy, wz, ax, ay, az, dt, body_rates, omega_p)
+            predict_spin(i, q, (wx, wy, wz), (ax, ay, az), dt, spin_end, omega_p)
         else:
             inv_i = 1.0 / inertia_axial[i]
             for d in range(3):
                 alpha = torque[i, d] * inv_i
                 omega_p[i, d] = omega[i, d] + dt * alpha
                 omega[i, d] += half * alpha
-    return largest
+    scratch.block_displacement[block] = largest
 
 
 @kernel
-def verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
-                       inertia_axial, inertia_transverse, spheroid, body_rates):
-    """Second half kick with the forces at the end of the step."""
-    half = 0.5 * dt
-    for i in range(start, end):
+def verlet_second_half(block, now, bodies, params, scratch, spheroid):
+    """Second half kick with the forces at the end of the step (in
+    ``now.force`` and ``now.torque``)."""
+    vel, omega, quat = now.vel, now.omega, now.quat
+    force, torque = now.force, now.torque
+    spin, spin_end = scratch.spin, scratch.spin_end
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
+    half = 0.5 * params.dt
+    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             vel[i, d] += half * force[i, d] * inv_m
         if spheroid:
             q = quat[i]
-            px, py, pz = body_rates[i, 10], body_rates[i, 11], body_rates[i, 12]
+            px, py, pz = spin_end[i, 0], spin_end[i, 1], spin_end[i, 2]
             tx, ty, tz = rotate_to_body(q, torque[i, 0], torque[i, 1], torque[i, 2])
             ax, ay, az = body_angular_acceleration(px, py, pz, tx, ty, tz,
                                                    inertia_axial[i],
                                                    inertia_transverse[i])
-            wx = body_rates[i, 0] + half * ax
-            wy = body_rates[i, 1] + half * ay
-            wz = body_rates[i, 2] + half * az
+            wx = spin[i, 0] + half * ax
+            wy = spin[i, 1] + half * ay
+            wz = spin[i, 2] + half * az
             lx, ly, lz = rotate_to_lab(q, wx, wy, wz)
             omega[i, 0] = lx
             omega[i, 1] = ly
@@ -302,111 +333,65 @@ def verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
 
 
 @kernel(parallel=True)
-def _forces_then_predict(block_bounds, first, partner, row_start, col_start, col_pair,
-                         semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                         k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
-                         pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
-                         inertia_axial, inertia_transverse, pos_p, vel_p, omega_p, quat_p,
-                         axis_p, body_rates):
+def _forces_then_predict(pairs, now, predicted, bodies, params, scratch, spheroid,
+                         capped):
     """Heun, first half: each block's forces at the start of the step, then
     its predictor. Returns solver iterations."""
     iterations = 0
-    for block in nb.prange(block_bounds.shape[0] - 1):
-        start, end = block_bounds[block], block_bounds[block + 1]
-        iterations += block_forces(block, block_bounds, first, partner, row_start,
-                                   col_start, col_pair, pos, vel, omega, axis, semi_major,
-                                   semi_minor, pair_lam, box_length, offset, gammadot,
-                                   k_e, k_d, mu, tolerance, spheroid, capped, touching,
-                                   candidates, pair_work[0], pair_work[1], pair_work[2],
-                                   force, torque)
-        heun_predict(start, end, dt, pos, vel, omega, quat, force, torque, mass,
-                     inertia_axial, inertia_transverse, spheroid, pos_p, vel_p, omega_p,
-                     quat_p, axis_p, body_rates)
+    for block in nb.prange(scratch.bounds.shape[0] - 1):
+        iterations += block_forces(block, pairs, now, bodies, params, scratch, spheroid,
+                                   capped)
+        heun_predict(block, now, predicted, bodies, params, scratch, spheroid)
     return iterations
 
 
 @kernel(parallel=True)
-def _forces_then_correct(block_bounds, first, partner, row_start, col_start, col_pair,
-                         semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                         k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
-                         pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
-                         inertia_axial, inertia_transverse, pos_p, vel_p, omega_p, quat_p,
-                         axis_p, force_p, torque_p, body_rates, build_pos,
-                         strain_since_build, block_displacement):
+def _forces_then_correct(pairs, now, predicted, bodies, params, scratch, spheroid,
+                         capped):
     """Heun, second half: each block's forces at the predicted state, then
-    its corrector; ``block_displacement`` gets each block's largest squared
-    non-affine displacement. Returns solver iterations."""
+    its corrector (``heun_correct``). Returns solver iterations."""
     iterations = 0
-    for block in nb.prange(block_bounds.shape[0] - 1):
-        start, end = block_bounds[block], block_bounds[block + 1]
-        iterations += block_forces(block, block_bounds, first, partner, row_start,
-                                   col_start, col_pair, pos_p, vel_p, omega_p, axis_p,
-                                   semi_major, semi_minor, pair_lam, box_length, offset,
-                                   gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                                   touching, candidates, pair_work[0], pair_work[1],
-                                   pair_work[2], force_p, torque_p)
-        block_displacement[block] = heun_correct(
-            start, end, dt, pos, vel, omega, quat, axis, force, torque, force_p, torque_p,
-            mass, inertia_axial, inertia_transverse, spheroid, vel_p, quat_p, body_rates,
-            build_pos, strain_since_build)
+    for block in nb.prange(scratch.bounds.shape[0] - 1):
+        iterations += block_forces(block, pairs, predicted, bodies, params, scratch,
+                                   spheroid, capped)
+        heun_correct(block, now, predicted, bodies, params, scratch, pairs.build_pos,
+                     spheroid)
     return iterations
 
 
 @kernel(parallel=True)
-def _verlet_drift(block_bounds, dt, pos, vel, omega, quat, axis, force, torque, mass,
-                  inertia_axial, inertia_transverse, spheroid, vel_p, omega_p, body_rates,
-                  build_pos, strain_since_build, block_displacement):
+def _verlet_drift(pairs, now, predicted, bodies, params, scratch, spheroid):
     """Velocity Verlet, first half, block by block (``verlet_first_half``)."""
-    for block in nb.prange(block_bounds.shape[0] - 1):
-        block_displacement[block] = verlet_first_half(
-            block_bounds[block], block_bounds[block + 1], dt, pos, vel, omega, quat, axis,
-            force, torque, mass, inertia_axial, inertia_transverse, spheroid, vel_p,
-            omega_p, body_rates, build_pos, strain_since_build)
+    for block in nb.prange(scratch.bounds.shape[0] - 1):
+        verlet_first_half(block, now, predicted, bodies, params, scratch, pairs.build_pos,
+                          spheroid)
 
 
 @kernel(parallel=True)
-def _forces_then_kick(block_bounds, first, partner, row_start, col_start, col_pair,
-                      semi_major, semi_minor, pair_lam, box_length, offset, gammadot,
-                      k_e, k_d, mu, tolerance, spheroid, capped, touching, candidates,
-                      pair_work, dt, pos, vel, omega, quat, axis, force, torque, mass,
-                      inertia_axial, inertia_transverse, vel_p, omega_p, body_rates):
+def _forces_then_kick(pairs, now, predicted, bodies, params, scratch, spheroid,
+                      capped):
     """Velocity Verlet, second half: each block's forces at the new positions
-    (with the predicted velocities), then its second half kick."""
+    with the predicted velocities (``predicted``), then its second half
+    kick."""
     iterations = 0
-    for block in nb.prange(block_bounds.shape[0] - 1):
-        start, end = block_bounds[block], block_bounds[block + 1]
-        iterations += block_forces(block, block_bounds, first, partner, row_start,
-                                   col_start, col_pair, pos, vel_p, omega_p, axis,
-                                   semi_major, semi_minor, pair_lam, box_length, offset,
-                                   gammadot, k_e, k_d, mu, tolerance, spheroid, capped,
-                                   touching, candidates, pair_work[0], pair_work[1],
-                                   pair_work[2], force, torque)
-        verlet_second_half(start, end, dt, vel, omega, quat, force, torque, mass,
-                           inertia_axial, inertia_transverse, spheroid, body_rates)
+    for block in nb.prange(scratch.bounds.shape[0] - 1):
+        iterations += block_forces(block, pairs, predicted, bodies, params, scratch,
+                                   spheroid, capped)
+        verlet_second_half(block, now, bodies, params, scratch, spheroid)
     return iterations
-
-
-#: Columns of the per-particle scratch array ``body_rates``.
-BODY_RATE_COLUMNS = 13
 
 
 @kernel
-def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_axial,
-            inertia_transverse, semi_major, semi_minor, row_start, partner, first,
-            col_start, col_pair, block_bounds, crossing, pair_lam, touching, candidates,
-            pair_work, particle_work, body_rates, build_pos, strain_since_build, skin,
-            rebuild_margin, box_length, offset, gammadot, k_e, k_d, mu, tolerance,
-            spheroid, capped, heun):
-    """Advance up to ``max_steps`` steps; stop early once the neighbour list
-    must be rebuilt.
+def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, heun):
+    """Advance ``now`` (a ``records.Configuration``) up to ``max_steps``
+    steps; stop early once the neighbour list ``pairs`` must be rebuilt.
 
-    ``force``/``torque`` hold the forces of the last evaluation at the start
-    of a step (Heun) or at its end (Verlet, which reuses them as the start of
-    the next step).
-    ``particle_work`` is scratch of shape ``(6, N, 3)``. The force sum runs
-    over the blocks ``block_bounds`` with the ``crossing`` pairs between them
-    (``forces.block_plan``; one block per thread); ``candidates`` as in
-    ``evaluate_forces``.
+    ``now.force``/``now.torque`` hold the forces of the last evaluation at
+    the start of a step (Heun) or at its end (Verlet, which reuses them as
+    the start of the next step). The force sum runs over the blocks
+    ``scratch.bounds`` with the ``crossing`` pairs between them
+    (``forces.block_plan``; one block per thread); the step's second
+    configuration lives in ``scratch`` (``records.Scratch``).
 
     Returns ``(steps_done, offset, strain_since_build, rebuild_needed,
     solver_iterations)``.
@@ -415,71 +400,51 @@ def advance(max_steps, dt, pos, vel, omega, quat, force, torque, mass, inertia_a
     scene runs a kernel that contains only the effects it calls for.
     """
     spheroid, capped, heun = literally(spheroid), literally(capped), literally(heun)
-    axis = particle_work[0]
-    pos_p = particle_work[1]
-    vel_p = particle_work[2]
-    omega_p = particle_work[3]
-    force_p = particle_work[4]
-    axis_p = particle_work[5]
-    torque_p = np.empty_like(torque)
-    quat_p = np.empty_like(quat)
-    block_displacement = np.zeros(block_bounds.shape[0] - 1)
-    largest_reach = 2.0 * semi_major.max()
+    pos, vel, omega, quat, axis = now.pos, now.vel, now.omega, now.quat, now.axis
+    force, torque = now.force, now.torque
+    offset = now.offset
+    strain_since_build = now.strain
+    block_displacement = scratch.block_displacement
+    largest_reach = 2.0 * bodies.semi_major.max()
     iterations = 0
     if spheroid:
         symmetry_axes(quat, axis)  # later kept up to date by the step
-    blocks = block_bounds.shape[0] - 1
-    crossed = crossing.shape[0] > 0
+    crossed = scratch.crossing.shape[0] > 0
+    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
     for step in range(max_steps):
         offset_next = advance_offset(offset, gammadot, box_length, dt)
         strain_next = strain_since_build + gammadot * dt
+        start = Configuration(pos, vel, omega, quat, axis, force, torque, offset,
+                              strain_since_build)
         if heun:
+            second = Configuration(scratch.pos_p, scratch.vel_p, scratch.omega_p,
+                                   scratch.quat_p, scratch.axis_p, scratch.force_p,
+                                   scratch.torque_p, offset_next, strain_next)
             if crossed:
-                iterations += cross_block_pair_forces(
-                    crossing, blocks, first, partner, pos, vel, omega, axis, semi_major,
-                    semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                    tolerance, spheroid, capped, touching, pair_work[0], pair_work[1],
-                    pair_work[2])
-            iterations += _forces_then_predict(
-                block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
-                semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
-                vel, omega, quat, axis, force, torque, mass, inertia_axial,
-                inertia_transverse, pos_p, vel_p, omega_p, quat_p, axis_p, body_rates)
+                iterations += cross_block_pair_forces(pairs, start, bodies, params,
+                                                      scratch, spheroid, capped)
+            iterations += _forces_then_predict(pairs, start, second, bodies, params,
+                                               scratch, spheroid, capped)
             if crossed:
-                iterations += cross_block_pair_forces(
-                    crossing, blocks, first, partner, pos_p, vel_p, omega_p, axis_p,
-                    semi_major, semi_minor, pair_lam, box_length, offset_next, gammadot,
-                    k_e, k_d, mu, tolerance, spheroid, capped, touching, pair_work[0],
-                    pair_work[1], pair_work[2])
-            iterations += _forces_then_correct(
-                block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
-                semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
-                vel, omega, quat, axis, force, torque, mass, inertia_axial,
-                inertia_transverse, pos_p, vel_p, omega_p, quat_p, axis_p, force_p,
-                torque_p, body_rates, build_pos, strain_next, block_displacement)
+                iterations += cross_block_pair_forces(pairs, second, bodies, params,
+                                                      scratch, spheroid, capped)
+            iterations += _forces_then_correct(pairs, start, second, bodies, params,
+                                               scratch, spheroid, capped)
         else:
-            _verlet_drift(block_bounds, dt, pos, vel, omega, quat, axis, force, torque,
-                          mass, inertia_axial, inertia_transverse, spheroid, vel_p,
-                          omega_p, body_rates, build_pos, strain_next,
-                          block_displacement)
+            # The forces at the end of the step: new positions, predicted
+            # velocities, into the arrays the next step starts from.
+            second = Configuration(pos, scratch.vel_p, scratch.omega_p, quat, axis,
+                                   force, torque, offset_next, strain_next)
+            _verlet_drift(pairs, start, second, bodies, params, scratch, spheroid)
             if crossed:
-                iterations += cross_block_pair_forces(
-                    crossing, blocks, first, partner, pos, vel_p, omega_p, axis, semi_major,
-                    semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d,
-                    mu, tolerance, spheroid, capped, touching, pair_work[0],
-                    pair_work[1], pair_work[2])
-            iterations += _forces_then_kick(
-                block_bounds, first, partner, row_start, col_start, col_pair, semi_major,
-                semi_minor, pair_lam, box_length, offset_next, gammadot, k_e, k_d, mu,
-                tolerance, spheroid, capped, touching, candidates, pair_work, dt, pos,
-                vel, omega, quat, axis, force, torque, mass, inertia_axial,
-                inertia_transverse, vel_p, omega_p, body_rates)
+                iterations += cross_block_pair_forces(pairs, second, bodies, params,
+                                                      scratch, spheroid, capped)
+            iterations += _forces_then_kick(pairs, start, second, bodies, params,
+                                            scratch, spheroid, capped)
         offset = offset_next
         strain_since_build = strain_next
         displacement = np.sqrt(block_displacement.max())
-        if needs_rebuild(displacement, strain_since_build, largest_reach, skin,
-                         rebuild_margin):
+        if needs_rebuild(displacement, strain_since_build, largest_reach, params.skin,
+                         params.rebuild_margin):
             return step + 1, offset, strain_since_build, True, iterations
     return max_steps, offset, strain_since_build, False, iterations

@@ -6,8 +6,7 @@ the engine's options.
 * ``pipeline_class=EngineCompiler``: numba's pipeline plus
   ``engine.fusion.FuseMultiplyAdd``, which turns each float64 product whose
   only use is an addition or subtraction into one ``llvm.fma`` (rounded once,
-  so no result is less accurate; a sphere step is about 17 % faster than
-  with separate operations).
+  so no result is less accurate, and faster: docs/performance.md).
 * No fast-math flag. With ``fastmath={"contract"}`` LLVM chose the products
   to fuse by the code around them, so the copies of one function (compiled
   on its own, or inside each caller and re-optimised there) rounded

@@ -56,6 +56,7 @@ from . import specialise
 from .forces import contact_velocity, dissipative_force, pair_contact
 from .jit import kernel
 from .rotation import rotate_to_body
+from .system import params_of, variant_of
 
 #: Measurement groups in canonical order.
 GROUPS = ("stress", "velocity", "contacts", "energy")
@@ -81,36 +82,40 @@ PARTICLE_COLUMNS = 16
 
 
 @kernel(parallel=True)
-def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
-              semi_minor, pair_lam, box_length, offset, gammadot, k_e, k_d, mu,
-              tolerance, rows, spheroid, capped, stress, contacts, energy):
+def pair_rows(pairs, config, bodies, params, rows, spheroid, capped, stress, contacts,
+              energy):
     """Per first particle ``i``, the sums over its listed pairs (columns
-    ``P_*``); ``pair_lam`` is updated (pass a copy).
+    ``P_*`` of ``rows``, shape ``(N, PAIR_COLUMNS)``) in ``config``
+    (``engine.records``); ``pairs.lam`` is updated (pass a copy).
 
     The flags are numba literals (call through ``engine.specialise.call``):
     one compiled variant per combination, unused branches removed."""
     spheroid, capped = literally(spheroid), literally(capped)
     stress, contacts, energy = literally(stress), literally(contacts), literally(energy)
-    shear_velocity = gammadot * box_length
+    row_start, first, partner, pair_lam = pairs.row_start, pairs.first, pairs.partner, pairs.lam
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    k_e = params.k_e
+    shear_velocity = params.gammadot * params.box_length
     for i in nb.prange(row_start.shape[0] - 1):
         for c in range(PAIR_COLUMNS):
             rows[i, c] = 0.0
         for k in range(row_start[i], row_start[i + 1]):
-            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = pair_contact(
-                k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
-                box_length, offset, tolerance, spheroid)
+            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                    pair_lam, params, offset, spheroid)
+            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = geometry
             if delta >= 1.0:
                 continue
             j = partner[k]
             if energy:
                 rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
             if stress or contacts:
-                tx, ty, tz, qx, qy, qz = contact_velocity(
-                    i, j, image_y, ax, ay, az, rx, ry, rz, vel, omega,
-                    shear_velocity)
+                tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega,
+                                                          shear_velocity)
                 elastic = -k_e * (1.0 - delta)
-                dx, dy, dz = dissipative_force(tx + qx, ty + qy, tz + qz, gx, gy, gz,
-                                               elastic, k_d, mu, capped)
+                dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz),
+                                               elastic, params, capped)
                 if stress:
                     fx = elastic * gx + dx
                     fy = elastic * gy + dy
@@ -136,10 +141,13 @@ def pair_rows(row_start, first, partner, pos, vel, omega, axis, semi_major,
 
 
 @kernel(parallel=True)
-def particle_rows(pos, vel, omega, quat, mass, inertia_axial, inertia_transverse,
-                  gammadot, rows, spheroid, stress, velocity, energy):
-    """Per particle, the terms of the particle sums (columns ``Q_*``); flags
-    as in ``pair_rows``."""
+def particle_rows(config, bodies, gammadot, rows, spheroid, stress, velocity, energy):
+    """Per particle of ``config``, the terms of the particle sums (columns
+    ``Q_*`` of ``rows``, shape ``(N, PARTICLE_COLUMNS)``); flags as in
+    ``pair_rows``."""
+    pos, vel, omega, quat = config.pos, config.vel, config.omega, config.quat
+    mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
+                                               bodies.inertia_transverse)
     spheroid, stress = literally(spheroid), literally(stress)
     velocity, energy = literally(velocity), literally(energy)
     for i in nb.prange(pos.shape[0]):
@@ -210,6 +218,9 @@ class Sampler:
         self.contacts = "contacts" in groups
         self.energy = "energy" in groups
         self.volume = scene.box_length ** 3
+        # This sampler's scene decides the evaluator and the constants.
+        self._variant = variant_of(scene)
+        self._params = params_of(scene)
         n = scene.N
         self._pair_rows = np.zeros((n, PAIR_COLUMNS))
         self._particle_rows = np.zeros((n, PARTICLE_COLUMNS))
@@ -220,28 +231,24 @@ class Sampler:
     def raw_sums(self, system):
         """``(pair_sums, particle_sums)`` of the current state (columns
         ``P_*`` and ``Q_*``; those of unmeasured groups are zero)."""
-        scene = self.scene
-        p = system.particles
-        spheroid = not scene.is_sphere
+        variant = self._variant
+        config = system._configuration()._replace(axis=self._axis)
         self._pair_sums[:] = 0.0
         self._particle_sums[:] = 0.0
         if self.stress or self.contacts or self.energy:
-            if spheroid:
+            if variant.spheroid:
                 from .integrate import symmetry_axes
                 symmetry_axes(system.quat, self._axis)
             specialise.call(
-                pair_rows, system.row_start, system._first, system.partner, system.pos,
-                system.vel, system.omega, self._axis, p.semi_major, p.semi_minor,
-                system.pair_lam.copy(), system.box_length, system.offset,
-                scene.gammadot, scene.k_e, scene.k_d, scene.mu, scene.contact_tolerance,
-                self._pair_rows, spheroid, scene.capped, self.stress, self.contacts,
-                self.energy)
+                pair_rows, system._pairs(system.pair_lam.copy()), config, system._bodies,
+                self._params, self._pair_rows, variant.spheroid, variant.capped,
+                self.stress, self.contacts, self.energy)
             _column_sums(self._pair_rows, self._pair_sums)
         if self.stress or self.velocity or self.energy:
             specialise.call(
-                particle_rows, system.pos, system.vel, system.omega, system.quat, p.mass,
-                p.inertia_axial, p.inertia_transverse, scene.gammadot,
-                self._particle_rows, spheroid, self.stress, self.velocity, self.energy)
+                particle_rows, config, system._bodies, self.scene.gammadot,
+                self._particle_rows, variant.spheroid, self.stress, self.velocity,
+                self.energy)
             _column_sums(self._particle_rows, self._particle_sums)
         return self._pair_sums.copy(), self._particle_sums.copy()
 
@@ -260,7 +267,7 @@ class Sampler:
             out["v2"] = particle[Q_V2] / n
             out["w2"] = particle[Q_W2] / n
             out["wz"] = particle[Q_WZ] / n
-            if not self.scene.is_sphere:
+            if self._variant.spheroid:
                 out["wbody2"] = particle[Q_WBODY:Q_WBODY + 3] / n
         if self.contacts:
             out["contacts"] = pair[P_CONTACTS]

@@ -25,8 +25,15 @@ strains, the rebuild criterion never misses a contact).
 """
 import numpy as np
 
+from collections import namedtuple
+
 from .box import minimum_image
 from .jit import kernel
+
+#: The cell list of ``build_pair_list``: ``cells`` per edge of width
+#: ``cell_width`` (d_s); the particles of cell ``c`` (index ``(cx cells + cy)
+#: cells + cz``) are ``cell_members[cell_start[c] .. cell_start[c+1] - 1]``.
+CellGrid = namedtuple("CellGrid", "cells cell_width cell_start cell_members")
 
 
 @kernel(inline="always")
@@ -49,12 +56,13 @@ def _cell_of(coordinate, cell_width, cells):
 
 
 @kernel
-def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
-                        cells, cell_width, cell_start, cell_members, out):
-    """Write the partners ``j > i`` of ``i`` found through the cell list into
-    ``out``; return how many. Cells in the ``y`` layer across the sheared
-    boundary are searched around ``x_i -/+ offset`` (the images there are
-    displaced by the offset)."""
+def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset, grid, out):
+    """Write the partners ``j > i`` of ``i`` found through the cell list
+    ``grid`` (a ``CellGrid``) into ``out``; return how many. Cells in the
+    ``y`` layer across the sheared boundary are searched around
+    ``x_i -/+ offset`` (the images there are displaced by the offset)."""
+    cells, cell_width = grid.cells, grid.cell_width
+    cell_start, cell_members = grid.cell_start, grid.cell_members
     count = 0
     xi = pos[i, 0]
     cy0 = _cell_of(pos[i, 1], cell_width, cells)
@@ -135,12 +143,12 @@ def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force)
     capacity = 64 * n
     partner = np.empty(capacity, dtype=np.int64)
     scratch = np.empty(n, dtype=np.int64)
+    grid = CellGrid(cells, cell_width, cell_start, cell_members)
     total = 0
     for i in range(n):
         if use_cells:
             count = _candidate_partners(i, pos, bounding_radius, skin, box_length, offset,
-                                        cells, cell_width, cell_start, cell_members,
-                                        scratch)
+                                        grid, scratch)
         else:
             count = _all_partners(i, pos, bounding_radius, skin, box_length, offset,
                                   scratch)

@@ -1,10 +1,12 @@
 """Calling kernels that are specialised on literal flags, from Python.
 
-The kernels mark their scene flags (``spheroid``, ``capped``, ``heun``, the
-measured groups) with ``numba.literally``, so numba compiles one variant per
-combination with the other branches removed. A plain call from Python passes
-an ordinary ``bool``, and numba would retype the whole kernel on every call
-before it found the literal variant (milliseconds a call). ``call`` instead
+The kernels take the engine's data as records (``engine.records``) and
+mark the scene's flags (``spheroid``, ``capped``, ``heun``, the measured
+groups: ``records.Variant``) with ``numba.literally``, so numba compiles
+one variant per combination with the other branches removed. A plain call
+from Python passes an ordinary ``bool``, and numba would retype the whole
+kernel on every call before it found the literal variant (milliseconds a
+call). ``call`` instead
 asks numba once for the variant with the flags as literal types (compiled, or
 loaded from the on-disk cache) and afterwards calls its entry point directly.
 """
@@ -17,11 +19,14 @@ _entry_points = {}
 
 def _key(args):
     # Cheap stand-in for the numba signature: flags by value, arrays by
-    # dtype, rank and layout, everything else by Python type.
+    # dtype, rank and layout, records (named tuples) by their class and the
+    # keys of their fields, everything else by Python type.
     return tuple(
         arg if isinstance(arg, bool)
         else (arg.dtype.char, arg.ndim, arg.flags.c_contiguous)
-        if isinstance(arg, np.ndarray) else type(arg)
+        if isinstance(arg, np.ndarray)
+        else (type(arg), _key(arg)) if isinstance(arg, tuple)
+        else type(arg)
         for arg in args)
 
 

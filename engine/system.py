@@ -22,6 +22,7 @@ from . import integrate, neighbours, specialise
 from .box import wrap_positions
 from .forces import SCREEN_MIN_ALPHA, block_plan, elastic_energy
 from .particles import Particles
+from .records import Bodies, Configuration, PairList, Params, Variant, new_scratch
 from .scene import Scene
 
 #: Fraction of the skin kept in reserve for the predictor's excursion within
@@ -36,6 +37,21 @@ MAX_STEP_FRACTION = 0.25
 STATE_ARRAYS = ("pos", "vel", "omega", "quat", "force", "torque", "row_start",
                 "partner", "pair_lam", "build_pos")
 STATE_SCALARS = ("step", "offset", "strain_since_build", "strain_start")
+
+
+def variant_of(scene):
+    """The scene's choices as a ``records.Variant``."""
+    return Variant(spheroid=not scene.is_sphere, capped=scene.capped,
+                   screened=scene.alpha >= SCREEN_MIN_ALPHA,
+                   heun=scene.integrator == "heun")
+
+
+def params_of(scene):
+    """The scene's scalars as a ``records.Params``."""
+    return Params(dt=scene.dt, box_length=scene.box_length, gammadot=scene.gammadot,
+                  k_e=scene.k_e, k_d=scene.k_d, mu=scene.mu,
+                  tolerance=scene.contact_tolerance, skin=scene.skin,
+                  rebuild_margin=REBUILD_MARGIN_FRACTION * scene.skin)
 
 
 class InstabilityError(RuntimeError):
@@ -55,6 +71,12 @@ class System:
         self.scene = scene
         self.particles = Particles.of(scene)
         self.box_length = scene.box_length
+        #: The scene's choices (``records.Variant``), decided here once.
+        self.variant = variant_of(scene)
+        p = self.particles
+        self._bodies = Bodies(p.semi_major, p.semi_minor, p.mass, p.inertia_axial,
+                              p.inertia_transverse)
+        self._params = params_of(scene)
         n = scene.N
         for name, shape in (("pos", (n, 3)), ("vel", (n, 3)), ("omega", (n, 3))):
             arr = np.asarray(state[name], dtype=np.float64)
@@ -65,7 +87,7 @@ class System:
         self.pos = np.array(state["pos"], dtype=np.float64)
         self.vel = np.array(state["vel"], dtype=np.float64)
         self.omega = np.array(state["omega"], dtype=np.float64)
-        if scene.is_sphere:
+        if not self.variant.spheroid:
             self.quat = np.zeros((0, 4))
         else:
             quat = np.array(state["quat"], dtype=np.float64)
@@ -84,9 +106,8 @@ class System:
         self.neighbour_rebuilds = 0
         self.rebuild_seconds = 0.0
 
-        self._particle_work = np.zeros((6, n, 3))
-        self._body_rates = np.zeros((n if not scene.is_sphere else 0,
-                                     integrate.BODY_RATE_COLUMNS))
+        # Symmetry axes of the current state, kept by the kernels.
+        self._axis = np.zeros((n, 3))
         if "row_start" in state:
             self.row_start = np.array(state["row_start"], dtype=np.int64)
             self.partner = np.array(state["partner"], dtype=np.int64)
@@ -126,28 +147,31 @@ class System:
         """Accumulated strain ``gamma = gamma_0 + gammadot t``."""
         return self.strain_start + self.scene.gammadot * self.time
 
+    def _configuration(self):
+        """The current state as a ``records.Configuration``."""
+        return Configuration(self.pos, self.vel, self.omega, self.quat, self._axis,
+                             self.force, self.torque, self.offset,
+                             self.strain_since_build)
+
+    def _pairs(self, lam=None):
+        """The neighbour list as a ``records.PairList`` (with ``lam`` in place
+        of the warm starts when given)."""
+        return PairList(self._first, self.partner, self.row_start, self._col_start,
+                        self._col_pair, self.pair_lam if lam is None else lam,
+                        self.build_pos)
+
     def advance_steps(self, steps):
         """Advance by a number of time steps."""
-        scene = self.scene
-        p = self.particles
+        variant = self.variant
         remaining = int(steps)
         while remaining > 0:
-            block_bounds, crossing = self._thread_blocks()
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 specialise.call(
-                    integrate.advance, remaining, scene.dt, self.pos, self.vel,
-                    self.omega, self.quat, self.force, self.torque, p.mass, p.inertia_axial,
-                    p.inertia_transverse, p.semi_major, p.semi_minor, self.row_start,
-                    self.partner, self._first, self._col_start, self._col_pair,
-                    block_bounds, crossing, self.pair_lam, self._touching,
-                    self._candidates, self._pair_work, self._particle_work,
-                    self._body_rates, self.build_pos, self.strain_since_build, scene.skin,
-                    REBUILD_MARGIN_FRACTION * scene.skin, self.box_length, self.offset,
-                    scene.gammadot, scene.k_e, scene.k_d, scene.mu,
-                    scene.contact_tolerance, not scene.is_sphere, scene.capped,
-                    scene.integrator == "heun")
+                    integrate.advance, remaining, self._configuration(), self._pairs(),
+                    self._bodies, self._params, self._thread_scratch(), variant.spheroid,
+                    variant.capped, variant.heun)
             self.solver_iterations += iterations
-            self.force_evaluations += done * (2 if scene.integrator == "heun" else 1)
+            self.force_evaluations += done * (2 if variant.heun else 1)
             self.step += done
             remaining -= done
             self._check_stable()
@@ -213,47 +237,41 @@ class System:
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
             self.row_start, self.partner, self.scene.N)
-        # Terms of pairs that cross thread blocks (see integrate.evaluate_forces).
-        self._touching = np.zeros(self.partner.shape[0], dtype=np.bool_)
-        # Scratch for the screened list of pairs a force pass visits; empty
-        # (no screening) where screening does not pay (forces.screen_pairs).
-        screened = self.scene.alpha >= SCREEN_MIN_ALPHA
-        self._candidates = np.zeros(self.partner.shape[0] if screened else 0,
-                                    dtype=np.int64)
-        self._pair_work = np.zeros((3, self.partner.shape[0], 3))
-        self._block_plans = {}
+        # The scratch of a step for this list (records.Scratch); the
+        # candidates of the screened pair list only where screening pays
+        # (forces.screen_pairs), the block plan per thread count.
+        n = self.scene.N
+        self._scratch = new_scratch(n, self.partner.shape[0], np.zeros(2, dtype=np.int64),
+                                    np.zeros(0, dtype=np.int64), self.variant.screened,
+                                    self.variant.spheroid)
+        self._block_scratch = {}
 
-    def _thread_blocks(self):
-        """``(block_bounds, crossing)`` of the force sum for the current
-        number of numba threads (``forces.block_plan``), made once per
-        neighbour list."""
+    def _thread_scratch(self):
+        """The ``records.Scratch`` of a step with the block plan of the force
+        sum for the current number of numba threads (``forces.block_plan``),
+        made once per neighbour list."""
         blocks = min(numba.get_num_threads(), self.scene.N)
-        plan = self._block_plans.get(blocks)
-        if plan is None:
-            plan = block_plan(self._first, self.partner, self.scene.N, blocks)
-            self._block_plans[blocks] = plan
-        return plan
+        scratch = self._block_scratch.get(blocks)
+        if scratch is None:
+            bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks)
+            scratch = self._scratch._replace(bounds=bounds, crossing=crossing,
+                                             block_displacement=np.zeros(blocks))
+            self._block_scratch[blocks] = scratch
+        return scratch
 
     def evaluate_forces(self):
         """Forces and torques at the current state, into ``force``/``torque``."""
-        scene = self.scene
-        p = self.particles
-        block_bounds, crossing = self._thread_blocks()
+        variant = self.variant
         self.solver_iterations += specialise.call(
-            integrate.evaluate_forces, self.pos, self.vel, self.omega, self.quat,
-            self._particle_work[0], p.semi_major, p.semi_minor, self.row_start,
-            self.partner, self._first, self._col_start, self._col_pair, block_bounds,
-            crossing, self.pair_lam, self._touching, self._candidates, self._pair_work,
-            self.box_length, self.offset, scene.gammadot, scene.k_e, scene.k_d, scene.mu,
-            scene.contact_tolerance, not scene.is_sphere, scene.capped, self.force,
-            self.torque)
+            integrate.evaluate_forces, self._pairs(), self._configuration(), self._bodies,
+            self._params, self._thread_scratch(), variant.spheroid, variant.capped)
         return self.force, self.torque
 
     # -- readouts ----------------------------------------------------------------
     @property
     def axis(self):
         """Unit symmetry axes ``u_i`` (lab frame); ``x`` for spheres."""
-        if self.scene.is_sphere:
+        if not self.variant.spheroid:
             axis = np.zeros((self.scene.N, 3))
             axis[:, 0] = 1.0
             return axis
@@ -266,17 +284,15 @@ class System:
 
     def elastic_energy(self):
         """Total elastic energy and the number of contacts."""
-        scene = self.scene
-        return specialise.call(elastic_energy, self._first, self.partner, self.pos, self.axis,
-                              self.particles.semi_major, self.particles.semi_minor,
-                              self.pair_lam.copy(), self.box_length, self.offset,
-                              scene.k_e, scene.contact_tolerance, not scene.is_sphere)
+        config = self._configuration()._replace(axis=self.axis)
+        return specialise.call(elastic_energy, self._pairs(self.pair_lam.copy()), config,
+                               self._bodies, self._params, self.variant.spheroid)
 
     def kinetic_energy(self):
         """Translational plus rotational kinetic energy (lab velocities)."""
         p = self.particles
         translational = 0.5 * np.sum(p.mass[:, None] * self.vel ** 2)
-        if self.scene.is_sphere:
+        if not self.variant.spheroid:
             rotational = 0.5 * np.sum(p.inertia_axial[:, None] * self.omega ** 2)
         else:
             axis = self.axis

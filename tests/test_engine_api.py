@@ -10,6 +10,7 @@ import pytest
 from engine import Scene, System
 from engine import integrate, specialise
 from engine.forces import block_plan
+from engine.records import new_scratch
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
 SPHEROIDS = Scene(N=128, alpha=1.5, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -45,33 +46,32 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
     blocks (N: every pair stored, then summed per particle). At alpha = 2
     the block passes visit only the pairs ``forces.screen_pairs`` keeps."""
     system = _run(scene, 20, 1)
-    assert (system._candidates.shape[0] > 0) == (scene.alpha >= 1.75)
-    p = system.particles
+    candidates_kept = system._scratch.candidates
+    assert (candidates_kept.shape[0] > 0) == (scene.alpha >= 1.75)
+    assert system.variant.screened == (scene.alpha >= 1.75)
     results = []
     # With alpha = 2 the last run also switches the screening off (empty
     # candidates): it changes no result either.
-    plans = [(blocks, system._candidates) for blocks in (1, 2, 3, 7, scene.N)]
-    if system._candidates.shape[0] > 0:
+    plans = [(blocks, candidates_kept) for blocks in (1, 2, 3, 7, scene.N)]
+    if candidates_kept.shape[0] > 0:
         plans.append((2, np.zeros(0, dtype=np.int64)))
     for blocks, candidates in plans:
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
-        touching = np.zeros(system.pair_count(), dtype=np.bool_)
-        work = np.zeros((3, system.pair_count(), 3))
         block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks)
         assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
         assert np.all(np.diff(block_bounds) >= scene.N // blocks)
         block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
         np.testing.assert_array_equal(
             crossing, np.flatnonzero(block_of[system._first] != block_of[system.partner]))
+        scratch = new_scratch(scene.N, system.pair_count(), block_bounds, crossing,
+                              False, system.variant.spheroid)._replace(
+                                  candidates=candidates.copy())
+        config = system._configuration()._replace(axis=np.zeros((scene.N, 3)),
+                                                  force=force, torque=torque)
         iterations = specialise.call(
-            integrate.evaluate_forces, system.pos, system.vel, system.omega, system.quat,
-            np.zeros((scene.N, 3)), p.semi_major, p.semi_minor, system.row_start,
-            system.partner, system._first, system._col_start, system._col_pair,
-            block_bounds, crossing, lam, touching, candidates.copy(), work,
-            system.box_length, system.offset, scene.gammadot, scene.k_e, scene.k_d,
-            scene.mu, scene.contact_tolerance, not scene.is_sphere, scene.capped, force,
-            torque)
+            integrate.evaluate_forces, system._pairs(lam), config, system._bodies,
+            system._params, scratch, system.variant.spheroid, system.variant.capped)
         results.append((force, torque, lam, iterations))
     assert np.abs(results[0][0]).max() > 0
     for force, torque, lam, iterations in results[1:]:

@@ -21,8 +21,33 @@ import pytest
 
 from engine.contact import sphere_contact, spheroid_contact
 from engine.forces import cross_block_pair_forces, screen_pairs, sum_pair_forces
+from engine.records import Bodies, Configuration, PairList, Params, new_scratch
 
 BOX = 50.0
+
+
+def records(first, partner, pos, vel, omega, axis, a, b, lam, box=BOX, offset=0.0,
+            gammadot=0.0, k_d=None, mu=math.inf, bounds=None, candidates=False):
+    """The records of the force kernels for hand-built pairs: every pair
+    listed as crossing two blocks (or the blocks ``bounds``), so that its
+    terms are stored in the scratch. Returns ``(pairs, config, bodies,
+    params, scratch)``."""
+    n, count = pos.shape[0], first.shape[0]
+    # the transpose: pairs by second member, ascending
+    col_pair = np.concatenate([np.flatnonzero(partner == i)
+                               for i in range(n)]).astype(np.int64)
+    col_start = np.concatenate([[0], np.cumsum([np.sum(partner == i) for i in range(n)])])
+    row_start = np.searchsorted(first, np.arange(n + 1)).astype(np.int64)
+    pairs = PairList(first, partner, row_start,
+                     col_start.astype(np.int64), col_pair, lam, pos.copy())
+    config = Configuration(pos, vel, omega, np.zeros((0, 4)), axis, np.zeros((n, 3)),
+                           np.zeros((n, 3)), offset, 0.0)
+    bodies = Bodies(a, b, np.ones(n), np.ones(n), np.ones(n))
+    params = Params(0.0, box, gammadot, K_E, K_D if k_d is None else k_d, mu, TOLERANCE,
+                    0.0, 0.0)
+    scratch = new_scratch(n, count, np.array([0, 1, n]) if bounds is None else bounds,
+                          np.arange(count), candidates, False)
+    return pairs, config, bodies, params, scratch
 CENTRE = np.full(3, BOX / 2)
 K_E = 1.0
 K_D = 0.5
@@ -117,15 +142,16 @@ class Pair:
         ``swap`` lists the pair as ``(j, i)`` instead; the results are then
         returned for that order (force on j, torque on j, torque on i)."""
         first, partner = (np.array([1]), np.array([0])) if swap else (np.array([0]), np.array([1]))
-        force, torque_i, torque_j = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
         pair_lam = np.array([lam_start])
         # Listed as crossing two blocks: the pair's terms are stored.
-        iterations = cross_block_pair_forces(
-            np.array([0]), 2, first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
+        pairs, config, bodies, params, scratch = records(
+            first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
             np.array([self.ai, self.aj]), np.array([self.bi, self.bj]), pair_lam, box,
-            offset, gammadot, K_E, k_d, mu, TOLERANCE, self.spheroid, capped,
-            np.zeros(1, dtype=np.bool_), force, torque_i, torque_j)
-        return force[0], torque_i[0], torque_j[0], pair_lam[0], iterations
+            offset, gammadot, k_d, mu)
+        iterations = cross_block_pair_forces(pairs, config, bodies, params, scratch,
+                                             self.spheroid, capped)
+        return (scratch.pair_force[0], scratch.pair_torque_i[0], scratch.pair_torque_j[0],
+                pair_lam[0], iterations)
 
     def contact_velocity(self, image_shift=np.zeros(3)):
         """``vC = v_i + w_i x (r_C - r_i) - v_j' - w_j x (r_C - r_j)`` with
@@ -210,13 +236,12 @@ def cluster(rng, count, alpha):
 
 def run_cluster(c, first, partner, mu=math.inf, capped=False):
     n = first.shape[0]
-    force, torque_i, torque_j = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-    touching = np.zeros(n, dtype=np.bool_)
     # listed as crossing blocks: every pair's terms stored
-    cross_block_pair_forces(np.arange(n), 2, first, partner, c["pos"], c["vel"], c["omega"], c["axis"],
-                            c["a"], c["b"], np.full(n, 0.5), BOX, 0.0, 0.0, K_E, K_D, mu,
-                            TOLERANCE, True, capped, touching, force, torque_i, torque_j)
-    return force, torque_i, torque_j, touching
+    pairs, config, bodies, params, scratch = records(
+        first, partner, c["pos"], c["vel"], c["omega"], c["axis"], c["a"], c["b"],
+        np.full(n, 0.5), mu=mu)
+    cross_block_pair_forces(pairs, config, bodies, params, scratch, True, capped)
+    return scratch.pair_force, scratch.pair_torque_i, scratch.pair_torque_j, scratch.touching
 
 
 @pytest.mark.parametrize("capped", [False, True])
@@ -245,17 +270,14 @@ def test_pair_balance(capped):
     assert touching.sum() >= 5  # the cluster is dense enough to test something
 
     count = c["pos"].shape[0]
-    row_start = np.searchsorted(c["first"], np.arange(count + 1))
-    col_pair = np.concatenate([np.flatnonzero(c["partner"] == i) for i in range(count)])
-    col_start = np.concatenate([[0], np.cumsum([np.sum(c["partner"] == i) for i in range(count)])])
-    total_force, total_torque = np.zeros((count, 3)), np.zeros((count, 3))
     # one block per particle: every pair was stored above
-    sum_pair_forces(np.arange(count + 1), c["first"], c["partner"], row_start.astype(np.int64),
-                    col_start.astype(np.int64), col_pair.astype(np.int64), c["pos"],
-                    c["vel"], c["omega"], c["axis"], c["a"], c["b"],
-                    np.full(len(c["first"]), 0.5), BOX, 0.0, 0.0, K_E, K_D, mu, TOLERANCE,
-                    True, capped, touching, np.zeros(len(c["first"]), dtype=np.int64),
-                    force, torque_i, torque_j, total_force, total_torque)
+    pairs, config, bodies, params, scratch = records(
+        c["first"], c["partner"], c["pos"], c["vel"], c["omega"], c["axis"], c["a"], c["b"],
+        np.full(len(c["first"]), 0.5), mu=mu, bounds=np.arange(count + 1), candidates=True)
+    scratch = scratch._replace(touching=touching, pair_force=force, pair_torque_i=torque_i,
+                               pair_torque_j=torque_j)
+    sum_pair_forces(pairs, config, bodies, params, scratch, True, capped)
+    total_force, total_torque = config.force, config.torque
     big = np.abs(force).max()
     assert np.allclose(total_force.sum(axis=0), 0.0, rtol=0, atol=1e-13 * big * count)
     net = total_torque.sum(axis=0) + np.cross(c["pos"], total_force).sum(axis=0)
@@ -479,16 +501,17 @@ def test_screen_keeps_every_pair_in_contact():
     first, partner, n = system._first, system.partner, system.scene.N
     axis = system.axis
     end = n // 2  # particles from end on play another block: their pairs cross
+    rows_end = system.row_start[end]  # the pairs of the rows of particles 0 .. end - 1
     rng = np.random.default_rng(3)
     touching = rng.random(first.shape[0]) < 0.5
-    candidates = np.zeros(first.shape[0], dtype=np.int64)
-    count = screen_pairs(0, first.shape[0], end, first, partner, system.pos, axis,
-                         p.semi_major, p.semi_minor, system.box_length, system.offset,
-                         True, touching, candidates)
-    kept = candidates[:count]
+    scratch = system._scratch._replace(touching=touching,
+                                       candidates=np.zeros(first.shape[0], dtype=np.int64))
+    count = screen_pairs(0, end, system._pairs(), system._configuration()._replace(axis=axis),
+                         system._bodies, system._params, scratch, True)
+    kept = scratch.candidates[:count]
     assert np.all(np.diff(kept) > 0)
     in_contact, in_reach = [], []
-    for k, (i, j) in enumerate(zip(first, partner)):
+    for k, (i, j) in enumerate(zip(first[:rows_end], partner[:rows_end])):
         r = system.pos[j] - system.pos[i]
         r -= system.box_length * np.round(r / system.box_length)  # offset is 0 here
         delta = spheroid_contact(*r, *axis[i], *axis[j], p.semi_major[i], p.semi_minor[i],
@@ -498,7 +521,7 @@ def test_screen_keeps_every_pair_in_contact():
             in_contact.append(k)
         if own and r @ r < (p.semi_major[i] + p.semi_major[j]) ** 2:
             in_reach.append(k)
-    crossing_touching = np.flatnonzero(touching & (partner >= end))
+    crossing_touching = np.flatnonzero(touching[:rows_end] & (partner[:rows_end] >= end))
     assert system.offset == 0.0 and len(in_contact) >= 20
     assert set(in_contact) | set(crossing_touching) <= set(kept)
     assert set(kept) <= set(in_reach) | set(crossing_touching)

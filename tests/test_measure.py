@@ -6,6 +6,7 @@ import pytest
 from engine import Scene, System
 from engine import measure
 from engine.forces import cross_block_pair_forces
+from engine.records import new_scratch
 from engine.integrate import symmetry_axes
 
 
@@ -103,20 +104,20 @@ def test_spheroid_sample_matches_engine_pair_forces():
     axis = np.empty((scene.N, 3))
     symmetry_axes(system.quat, axis)
     npairs = system.partner.shape[0]
-    work = np.zeros((3, npairs, 3))
     lam_before = system.pair_lam.copy()
     sample = measure.Sampler(scene).sample(system)
     np.testing.assert_array_equal(system.pair_lam, lam_before)  # measuring changes nothing
-    cross_block_pair_forces(np.arange(npairs), 2, system._first, system.partner, system.pos, system.vel,
-                            system.omega, axis, p.semi_major, p.semi_minor,
-                            system.pair_lam.copy(), system.box_length, system.offset,
-                            scene.gammadot, scene.k_e, scene.k_d, scene.mu,
-                            scene.contact_tolerance, True, False, np.zeros(npairs, dtype=np.bool_), work[0], work[1], work[2])
+    # every pair listed as crossing two blocks: its terms are stored
+    scratch = new_scratch(scene.N, npairs, np.array([0, scene.N // 2, scene.N]),
+                          np.arange(npairs), False, True)
+    cross_block_pair_forces(system._pairs(system.pair_lam.copy()),
+                            system._configuration()._replace(axis=axis), system._bodies,
+                            system._params, scratch, True, False)
     virial = np.zeros((3, 3))
     for k in range(npairs):
         r, _ = _minimum_image(system.pos, system._first[k], system.partner[k],
                               system.box_length, system.offset)
-        virial += np.outer(-r, work[0, k])
+        virial += np.outer(-r, scratch.pair_force[k])
     v_na = system.vel.copy()
     v_na[:, 0] -= scene.gammadot * system.pos[:, 1]
     kinetic = np.einsum("i,ia,ib->ab", p.mass, v_na, v_na)
