@@ -177,6 +177,16 @@ def _add_run(subparsers):
                f"{EXIT_RESUME} stopped early by --max-wall-time or SIGTERM "
                f"with a checkpoint (run the same command again to resume); 130 "
                f"interrupted (SIGINT, checkpoint written); 1 internal error.")
+    _add_scene_options(p)
+    run = _add_strain_options(p, spec)
+    _add_accuracy_options(p, run_module)
+    _add_run_options(run, GROUPS)
+    _add_checkpoint_options(p, spec, EXIT_RESUME)
+    p.set_defaults(handler=_run_run)
+
+
+def _add_scene_options(p):
+    """``engine run``'s scene: the physics of one run."""
     scene = p.add_argument_group("scene (physics)")
     scene.add_argument("--N", type=_integer, default=DEFAULTS["N"].default,
                        help="particles, even; half small (d=1), half big (d=1.4)")
@@ -204,6 +214,10 @@ def _add_run(subparsers):
                        help="neighbour-list skin, d_s")
     scene.add_argument("--seed", type=_integer, default=DEFAULTS["seed"].default,
                        help="seed of the random initial state")
+
+
+def _add_strain_options(p, spec):
+    """``engine run``'s fixed strains; returns the "run" group."""
     run = p.add_argument_group("run")
     run.add_argument("--warmup-strain", type=_number, default=spec.warmup_strain,
                      help="strain run first and discarded (dimensionless)")
@@ -211,6 +225,11 @@ def _add_run(subparsers):
                      help="production strain, sampled (dimensionless)")
     run.add_argument("--sample-interval", type=_number, default=spec.sample_interval,
                      help="strain between samples (dimensionless)")
+    return run
+
+
+def _add_accuracy_options(p, run_module):
+    """``engine run``'s accuracy rules (docs/stopping.md)."""
     acc = p.add_argument_group(
         "accuracy rules (docs/stopping.md)",
         "a warm-up that ends at the detected steady state, and a production that ends "
@@ -240,8 +259,13 @@ def _add_run(subparsers):
                      help="with --warmup auto or --target: strain between checks, "
                           "rounded to whole samples (None: "
                           f"{run_module.CHECK_INTERVAL:g})")
+
+
+def _add_run_options(run, groups):
+    """``engine run``'s measurements, files, threads and progress, into the
+    "run" group."""
     run.add_argument("--measure", default="all",
-                     help=f"comma-separated measurement groups: {', '.join(GROUPS)} "
+                     help=f"comma-separated measurement groups: {', '.join(groups)} "
                           f"or all")
     run.add_argument("--out", required=True,
                      help="output netCDF file (written only when the run is complete)")
@@ -261,6 +285,10 @@ def _add_run(subparsers):
                           "chunk of steps); the start, the end of each phase and the "
                           "end always get a line")
     run.add_argument("--version", action=_VersionAction)
+
+
+def _add_checkpoint_options(p, spec, exit_resume):
+    """``engine run``'s checkpoints, wall-time limit and segments."""
     ck = p.add_argument_group("checkpoints")
     ck.add_argument("--checkpoint", default=None, metavar="FILE.npz",
                     help="checkpoint file (None: <out>.checkpoint.npz)")
@@ -272,7 +300,7 @@ def _add_run(subparsers):
                     help="strain between checkpoints (inf = never)")
     ck.add_argument("--max-wall-time", type=_number, default=None,
                     help=f"seconds after which to stop cleanly with a checkpoint and "
-                         f"exit {EXIT_RESUME}")
+                         f"exit {exit_resume}")
     ck.add_argument("--restart", action="store_true",
                     help="ignore an existing checkpoint (and output) and start over")
     ck.add_argument("--stop-at-fraction", type=_fraction, default=None, metavar="k/K",
@@ -282,7 +310,7 @@ def _add_run(subparsers):
     ck.add_argument("--resume-from", default=None, metavar="FILE.npz",
                     help="start from this checkpoint of the same run (e.g. the previous "
                          "segment's --out) unless --checkpoint already exists")
-    p.set_defaults(handler=_run_run)
+
 
 
 #: ``--progress`` choices.

@@ -266,7 +266,7 @@ def block_plan(first, partner, n, blocks):
     return bounds, crossing
 
 
-@kernel
+@kernel(parallel=True)
 def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
     """``cross_block_pair_forces`` for share ``share`` of the ``shares``
     (one per block of ``scratch.bounds``): the runs ``share, share + shares,
@@ -330,7 +330,7 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
     return iterations
 
 
-@kernel
+@kernel(noinline=True)
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
     the comment above), into ``config.force`` and ``config.torque``: the

@@ -26,6 +26,8 @@ from llvmlite import ir as llvm_ir
 from numba.core import ir, types
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import FunctionPass, register_pass
+from numba.core.lowering import Lower
+from numba.core.typed_passes import NativeLowering
 from numba.core.ir_utils import mk_unique_var
 from numba.core.typed_passes import InlineOverloads
 from numba.extending import intrinsic
@@ -191,5 +193,46 @@ class EngineCompiler(CompilerBase):
     def define_pipelines(self):
         pipeline = DefaultPassBuilder.define_nopython_pipeline(self.state)
         pipeline.add_pass_after(FuseMultiplyAdd, InlineOverloads)
+        self.adapt(pipeline)
         pipeline.finalize()
         return [pipeline]
+
+    def adapt(self, pipeline):
+        """A hook for the variants below."""
+
+
+class _NoInlineLower(Lower):
+    """numba's lowering, with the LLVM attribute ``noinline`` on the function."""
+
+    def setup_function(self, fndesc):
+        super().setup_function(fndesc)
+        self.function.attributes.add("noinline")
+
+
+@register_pass(mutates_CFG=True, analysis_only=False)
+class NoInlineLowering(NativeLowering):
+    """``NativeLowering`` whose function LLVM never inlines into a caller."""
+    _name = "engine_noinline_lowering"
+
+    @property
+    def lowering_class(self):
+        return _NoInlineLower
+
+
+class NoInlineEngineCompiler(EngineCompiler):
+    """``EngineCompiler`` for a function that stays its own machine-code
+    function (``engine.jit.kernel(noinline=True)``).
+
+    Why: the body of a parallel loop is compiled into a function that
+    receives the loop's arrays through memory. When LLVM inlined the per-block
+    work (``forces.block_forces``, the integrator's block steps) into it, the
+    step ran about 30 % slower than when the work stayed a function of its
+    own that takes the arrays as arguments (docs/performance.md). Serial
+    kernels only: a parallel kernel is lowered by numba's parfor lowering."""
+
+    def adapt(self, pipeline):
+        for index, (pass_class, description) in enumerate(pipeline.passes):
+            if pass_class is NativeLowering:
+                pipeline.passes[index] = (NoInlineLowering, description)
+                return
+        raise ValueError("noinline kernel: numba's pipeline has no NativeLowering pass")

@@ -140,7 +140,7 @@ def predict_spin(i, q, spin, spin_rate, dt, spin_end, omega_p):
 # are those of ``scratch`` (``advance``); ``scratch.bounds`` the blocks.
 
 
-@kernel
+@kernel(noinline=True)
 def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
     """Euler predictor into ``predicted``. For spheroids stores, per
     particle, the body-frame angular velocity and its rate and the quaternion
@@ -189,7 +189,7 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
                 omega_p[i, d] = omega[i, d] + dt * torque[i, d] * inv_i
 
 
-@kernel
+@kernel(noinline=True)
 def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, spheroid):
     """Trapezoidal corrector from the start and predicted derivatives; the
     symmetry axes of the new orientations. Writes the largest squared
@@ -244,7 +244,7 @@ def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, sphe
     scratch.block_displacement[block] = largest
 
 
-@kernel
+@kernel(noinline=True)
 def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
                       spheroid):
     """Half kick, drift, and the predicted velocities at the end of the step
@@ -295,7 +295,7 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
     scratch.block_displacement[block] = largest
 
 
-@kernel
+@kernel(noinline=True)
 def verlet_second_half(block, now, bodies, params, scratch, spheroid):
     """Second half kick with the forces at the end of the step (in
     ``now.force`` and ``now.torque``)."""

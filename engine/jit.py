@@ -23,17 +23,23 @@ its kernels were compiled in the process or loaded from the cache
 a kernel with plain ``numba.njit`` or a ``fastmath`` option.
 
 Use it as ``@kernel``, or with numba options, ``@kernel(parallel=True)`` or
-``@kernel(inline="always")``.
+``@kernel(inline="always")``. ``@kernel(noinline=True)`` marks a serial
+kernel that a parallel loop calls per block: LLVM keeps it a function of its
+own (``engine.fusion.NoInlineEngineCompiler`` says why).
 """
 import numba as nb
 
-from .fusion import EngineCompiler
+from .fusion import EngineCompiler, NoInlineEngineCompiler
 
 
-def kernel(function=None, **options):
+def kernel(function=None, noinline=False, **options):
     """``numba.njit(function, cache=True, pipeline_class=EngineCompiler,
-    **options)``."""
-    options = {"cache": True, "pipeline_class": EngineCompiler, **options}
+    **options)``; with ``noinline``, the pipeline that keeps the function
+    out of its callers' machine code."""
+    pipeline = NoInlineEngineCompiler if noinline else EngineCompiler
+    if noinline and options.get("parallel"):
+        raise ValueError("kernel: noinline applies to serial kernels only")
+    options = {"cache": True, "pipeline_class": pipeline, **options}
     if function is None:
         return nb.njit(**options)
     return nb.njit(function, **options)

@@ -4,7 +4,7 @@ from fractions import Fraction
 import numba as nb
 import numpy as np
 
-from engine.fusion import EngineCompiler
+from engine.fusion import EngineCompiler, NoInlineEngineCompiler
 
 # x * y = 1 - 2**-60 exactly, which rounds to 1: a fused x * y - 1 keeps the
 # -2**-60 that a rounded product loses.
@@ -51,3 +51,36 @@ def test_a_product_used_twice_or_mixed_with_integers_is_left_alone():
         return product - 1.0, product, x * y - 1, i * j + 3
 
     assert unfused(X, Y, 4, 5) == (0.0, 1.0, 0.0, 23)
+
+
+def test_a_noinline_kernel_stays_a_function_of_its_own():
+    """``kernel(noinline=True)`` (engine.fusion.NoInlineEngineCompiler): the
+    LLVM function carries ``noinline``, and its caller calls it rather than
+    inlining it; a plain kernel's function does not."""
+    import re
+
+    import pytest
+
+    from engine.jit import kernel
+
+    def add_one(x):
+        return x + 1.0
+
+    def definition(function, signature):
+        llvm = function.inspect_llvm(signature)
+        name = function.overloads[signature].fndesc.mangled_name
+        return re.search(r"define [^\n]*@\"?" + re.escape(name) + r"\"?\(.*", llvm).group(0)
+
+    kept = nb.njit(add_one, pipeline_class=NoInlineEngineCompiler)
+    plain = nb.njit(add_one, pipeline_class=EngineCompiler)
+    kept(1.0)
+    plain(1.0)
+    signature = (nb.float64,)
+    attributes = {f: re.findall(r"#(\d+)", definition(f, signature)) for f in (kept, plain)}
+    for function, groups in attributes.items():
+        llvm = function.inspect_llvm(signature)
+        text = " ".join(re.search(r"attributes #" + g + r" = \{([^}]*)\}", llvm).group(1)
+                        for g in groups)
+        assert ("noinline" in text) == (function is kept)
+    with pytest.raises(ValueError, match="serial kernels only"):
+        kernel(noinline=True, parallel=True)
