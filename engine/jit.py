@@ -6,8 +6,7 @@ the engine's options.
 * ``pipeline_class=EngineCompiler``: numba's pipeline plus
   ``engine.fusion.FuseMultiplyAdd``, which turns each float64 product whose
   only use is an addition or subtraction into one ``llvm.fma`` (rounded once,
-  so no result is less accurate; a sphere step is about 17 % faster than
-  with separate operations).
+  so no result is less accurate, and faster: docs/performance.md).
 * No fast-math flag. With ``fastmath={"contract"}`` LLVM chose the products
   to fuse by the code around them, so the copies of one function (compiled
   on its own, or inside each caller and re-optimised there) rounded
@@ -24,17 +23,23 @@ its kernels were compiled in the process or loaded from the cache
 a kernel with plain ``numba.njit`` or a ``fastmath`` option.
 
 Use it as ``@kernel``, or with numba options, ``@kernel(parallel=True)`` or
-``@kernel(inline="always")``.
+``@kernel(inline="always")``. ``@kernel(noinline=True)`` marks a serial
+kernel that a parallel loop calls per block: LLVM keeps it a function of its
+own (``engine.fusion.NoInlineEngineCompiler`` says why).
 """
 import numba as nb
 
-from .fusion import EngineCompiler
+from .fusion import EngineCompiler, NoInlineEngineCompiler
 
 
-def kernel(function=None, **options):
+def kernel(function=None, noinline=False, **options):
     """``numba.njit(function, cache=True, pipeline_class=EngineCompiler,
-    **options)``."""
-    options = {"cache": True, "pipeline_class": EngineCompiler, **options}
+    **options)``; with ``noinline``, the pipeline that keeps the function
+    out of its callers' machine code."""
+    pipeline = NoInlineEngineCompiler if noinline else EngineCompiler
+    if noinline and options.get("parallel"):
+        raise ValueError("kernel: noinline applies to serial kernels only")
+    options = {"cache": True, "pipeline_class": pipeline, **options}
     if function is None:
         return nb.njit(**options)
     return nb.njit(function, **options)
