@@ -11,6 +11,8 @@
     python -m analysis compare --runs R.nc --extrapolations E.nc --phi-j P.nc \
         --scale NAME --csv OUT.csv --md OUT.md [--study STUDY.yaml]
     python -m analysis accuracy RUN.nc ... [--target NAME=ERR|NAME=PCT%] [--csv OUT.csv]
+    python -m analysis error-per-strain RUN.nc|DIR ... --out ERRORS.yaml [--reference-N N] \
+        [--max-rate G]
 
 Each prints a one-line error and exits 2 on bad input.
 """
@@ -194,6 +196,31 @@ def _accuracy(args):
         print(f"wrote {args.csv}")
 
 
+def _error_per_strain(args):
+    import yaml
+
+    from . import accuracy
+
+    import pathlib
+
+    paths = []
+    for given in args.runs:
+        given = pathlib.Path(given)
+        paths.extend(sorted(str(p) for p in given.rglob("*.nc")) if given.is_dir()
+                     else [str(given)])
+    document = accuracy.error_per_strain_document(paths, args.reference_N, args.max_rate,
+                                                  args.command)
+    header = ("# Measured one-run statistical errors (production strain 1) of every summary\n"
+              "# observable, their N scaling and the strain by which they are reliable;\n"
+              "# read by `snakemake estimate` and the cluster runtimes (docs/stopping.md,\n"
+              "# \"Expected strains\"). Regenerate with the command below.\n")
+    with open(args.out, "w") as handle:
+        handle.write(header)
+        yaml.safe_dump(document, handle, sort_keys=False, width=100)
+    print(f"wrote the error per strain of {len(document['observables'])} observables from "
+          f"{document['run_files']} run files into {args.out}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -263,6 +290,18 @@ def main(argv=None):
                         "strain that error needs, for this observable only (repeatable)")
     p.add_argument("--csv", default=None, help="write the whole table here (CSV)")
     p.set_defaults(handler=_accuracy)
+    p = sub.add_parser("error-per-strain",
+                       help="the one-run error at strain 1 of every observable, its N "
+                            "scaling and reliability strain, as YAML (docs/stopping.md)")
+    p.add_argument("runs", nargs="+", help="run files (netCDF) of python -m engine run, or "
+                                           "folders of them (every *.nc below)")
+    p.add_argument("--out", required=True, help="the YAML file to write")
+    p.add_argument("--reference-N", type=int, default=1024,
+                   help="the N the errors are scaled to (default 1024)")
+    p.add_argument("--max-rate", type=float, default=1e-4,
+                   help="errors and reliability from the runs at gammadot <= this "
+                        "(default 1e-4, the top of the study's rates)")
+    p.set_defaults(handler=_error_per_strain)
     args = parser.parse_args(argv)
     args.command = aggregation.command_line(
         ["python -m analysis", *(sys.argv[1:] if argv is None else argv)])
