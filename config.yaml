@@ -12,6 +12,11 @@ scale: quick
 # the speed file", says how to re-measure it.
 engine_speed: workflow/engine_speed.yaml
 
+# Measured one-run errors per strain (python -m analysis error-per-strain):
+# the strains a scale's accuracy targets are expected to need, for the
+# estimate and the cluster runtimes (docs/stopping.md, "In the workflow").
+error_per_strain: workflow/error_per_strain.yaml
+
 # The longest runtime (minutes) a cluster job may ask for: set it to your
 # partition's time limit. A run expected to take longer is split into segments,
 # one job each, that continue from one another (docs/cluster.md).
@@ -166,6 +171,20 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
+    # Fig 11c's N = 65536 runs stop once -wz/gammadot is known to 0.006, tighter
+    # than every measured strain-1 error at N = 1024 (0.0068-0.0165), as soon
+    # as their error is reliable, within production strain 0.25-1. The runs at
+    # N keep production_strain 1 (their target would be their own strain-1
+    # error: nothing to gain) and every run the fixed warm-ups (an auto
+    # warm-up of at most 0.5 has under the 100 samples MSER needs).
+    # docs/stopping.md, "In the workflow", says why.
+    accuracy:
+      check_every: 0.1
+      production:
+        N_large:
+          targets: {wz_over_gammadot: 0.006}
+          min_strain: 0.25
+          max_strain: 1.0
     # The cost-accuracy study (`snakemake cost`) of the issue: N = 1024 at phi_J(1.02).
     cost:
       alpha: 1.02

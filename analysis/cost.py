@@ -291,6 +291,29 @@ def format_estimate(table, scale, speed, assumptions=()):
     return "\n".join(lines)
 
 
+def format_breakdown(runs, speed, key):
+    """The grid's runs grouped by ``key`` (a run field, e.g. ``"N"``): runs,
+    CPU hours, the mean planned warm-up and production strain, and how many
+    have their strains decided by accuracy (``run["accuracy"]``), as text."""
+    groups = {}
+    for run in runs:
+        groups.setdefault(run[key], []).append(run)
+    lines = [f"Grid runs by {key} (planned strains):", "",
+             f"{key:>8}  {'runs':>6}  {'CPU hours':>10}  {'warm-up':>7}  {'production':>10}  "
+             f"{'by accuracy':>11}"]
+    for value in sorted(groups):
+        group = groups[value]
+        hours = sum(speed.run_seconds(r["alpha"], r["N"], r["gammadot"], r["dt"],
+                                      r["integrator"], r["warmup_strain"], r["strain"])
+                    for r in group) / 3600
+        warmup = float(np.mean([r["warmup_strain"] for r in group]))
+        strain = float(np.mean([r["strain"] for r in group]))
+        decided = sum(bool(r.get("accuracy")) for r in group)
+        lines.append(f"{value:>8}  {len(group):>6d}  {hours:>10.4g}  {warmup:>7.3g}  "
+                     f"{strain:>10.3g}  {decided:>11d}")
+    return "\n".join(lines)
+
+
 # --------------------------------------------------------------------------
 # the cost-accuracy study
 

@@ -185,9 +185,10 @@ def smk_imports(text):
 
 
 def test_workflow_imports_only_cheap_project_modules():
-    """The workflow imports, of the project, only analysis.cost and
-    figures.spec (the engine's source hash reads engine/checkpoint.py from its
-    file); importing those loads neither numba, matplotlib nor the engine."""
+    """The workflow imports, of the project, only analysis.cost,
+    analysis.accuracy and figures.spec (the engine's source hash reads
+    engine/checkpoint.py from its file); importing those loads neither numba,
+    matplotlib nor the engine."""
     files = [REPO / "Snakefile"] + sorted((REPO / "workflow" / "rules").glob("*.smk"))
     project = set(project_packages(REPO))
     used = {}
@@ -199,9 +200,10 @@ def test_workflow_imports_only_cheap_project_modules():
                              text, re.M):
             if m.group(1).split(".")[0] in project:
                 used.setdefault(f"{m.group(1)}.{m.group(2).strip()}", []).append(path.name)
-    assert {k for k in used if "." in k} == {"analysis.cost", "figures.spec"}, used
-    assert set(used) <= {"analysis", "figures", "analysis.cost", "figures.spec"}, used
-    probe = ("import sys, analysis.cost, figures.spec; print(sorted({m.split('.')[0] for m in "
+    cheap = {"analysis.cost", "analysis.accuracy", "figures.spec"}
+    assert {k for k in used if "." in k} == cheap, used
+    assert set(used) <= {"analysis", "figures"} | cheap, used
+    probe = ("import sys, analysis.cost, analysis.accuracy, figures.spec; print(sorted({m.split('.')[0] for m in "
              "sys.modules} & {'numba', 'matplotlib', 'engine', 'scipy'}))")
     out = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True,
                          text=True, check=True)

@@ -23,10 +23,12 @@ SLURM_MAX_RUNTIME = config["slurm_max_runtime"]
 
 def run_seconds(wildcards):
     """Expected CPU seconds of one run of the grid (analysis.cost: steps times
-    N over the measured speed)."""
+    N over the measured speed) at its planned strains (accuracy.smk,
+    planned_strains)."""
+    warmup, strain, _ = planned_strains(wildcards)
     return SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
-        S["integrator"], run_warmup(wildcards), S["production_strain"])
+        S["integrator"], warmup, strain)
 
 
 def segments_for(seconds):

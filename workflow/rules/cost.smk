@@ -46,6 +46,7 @@ rule cost_run:
         warmup=C["warmup_strain"],
         strain=lambda wc: wc.strain,
         interval=C["sample_interval"],
+        accuracy="",
     shell:
         COST_ENGINE_RUN
 

@@ -10,10 +10,11 @@ from analysis import cost as cost_model
 def run_settings(path):
     """The settings of a grid run from its canonical path (for the estimate)."""
     w = run_wildcards(path)
+    warmup, strain, by_accuracy = planned_strains(w)
     return {"path": path, "alpha": float(w.alpha), "phi": float(w.phi),
             "gammadot": float(w.gammadot), "mu": float(w.mu), "N": int(w.N),
             "dt": S["dt"], "integrator": S["integrator"],
-            "warmup_strain": run_warmup(w), "strain": S["production_strain"]}
+            "warmup_strain": warmup, "strain": strain, "accuracy": by_accuracy}
 
 
 def with_init_chain(paths):
@@ -66,8 +67,11 @@ def estimate_text():
             + f": runs at phi_J placed at phi = {estimated_phi_J(assumed[0]):g} (middle "
             "of phi_scan); a run's cost does not depend on phi in the model, only "
             "runs shared with the scan may be counted twice")
+    assumptions.extend(accuracy_assumptions())
     assumptions.append("cost = (warmup + production strain) / (gammadot dt) steps "
                        "x N / speed(alpha, integrator, N); preparation and sampling not "
                        "counted")
     table = cost_model.estimate(plan, SPEED)
-    return cost_model.format_estimate(table, SCALE, SPEED, assumptions)
+    grid = {run["path"]: run for figure in FIGURES for run in plan[figure]}
+    return (cost_model.format_estimate(table, SCALE, SPEED, assumptions) + "\n\n"
+            + cost_model.format_breakdown(list(grid.values()), SPEED, "N"))

@@ -36,7 +36,8 @@ def segment_stop_options(wildcards, resources):
 
 #: The engine's command line for one run, shared by every simulation rule.
 #: A rule using it has the wildcards alpha, phi, gammadot, mu, N and the params
-#: python, dt, integrator, tolerance, seed, warmup, strain, interval, wall
+#: python, dt, integrator, tolerance, seed, warmup, strain, interval, accuracy
+#: (the options of accuracy-decided strains: accuracy_options, or ""), wall
 #: (where the job stops: wall_option, and a segment's --stop-at-fraction) and
 #: init (where it starts: --init-from, --resume-from, or "").
 ENGINE_RUN = (
@@ -45,7 +46,7 @@ ENGINE_RUN = (
     " --mu {wildcards.mu} --N {wildcards.N} --dt {params.dt}"
     " --integrator {params.integrator} --contact-tolerance {params.tolerance}"
     " --seed {params.seed} --warmup-strain {params.warmup} --strain {params.strain}"
-    " --sample-interval {params.interval} {params.wall}"
+    " --sample-interval {params.interval} {params.accuracy} {params.wall}"
     " {params.init} --out {output} > {log} 2>&1")
 #: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
 #: the engine's message is recorded in a marker file in place of the output.

@@ -22,7 +22,7 @@
 GRID_RUN_PARAMS = dict(
     python=PYTHON, engine_source=ENGINE_SOURCE, dt=S["dt"], integrator=S["integrator"],
     tolerance=S["contact_tolerance"], seed=S["seed"], warmup=run_warmup,
-    strain=S["production_strain"], interval=S["sample_interval"])
+    strain=S["production_strain"], interval=S["sample_interval"], accuracy=accuracy_options)
 
 
 rule run:

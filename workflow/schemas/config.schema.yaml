@@ -12,6 +12,12 @@ properties:
     default: workflow/engine_speed.yaml
     description: measured engine speeds (python -m analysis engine-speed), relative to
       the Snakefile's folder unless absolute
+  error_per_strain:
+    type: string
+    default: workflow/error_per_strain.yaml
+    description: measured one-run errors per strain (python -m analysis error-per-strain),
+      behind the strains that accuracy targets are expected to need; relative to the
+      Snakefile's folder unless absolute
   wall_limit:
     enum: [auto, true, false, "true", "false"]
     default: auto
@@ -113,6 +119,64 @@ $defs:
       chain_init: {type: boolean,
                    description: start each run from the steady state at the next higher rate}
       cost: {$ref: "#/$defs/cost"}
+      accuracy: {$ref: "#/$defs/accuracy"}
+  accuracy:
+    type: object
+    description: >-
+      strains decided by accuracy (docs/stopping.md, "In the workflow"); absent: the
+      fixed warmup_strain(s) and production_strain
+    additionalProperties: false
+    properties:
+      check_every:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
+        description: strain between two checks of the rules (--check-every)
+      warmup:
+        type: object
+        description: end the warm-up at the steady state (--warmup auto, MSER-5 and a drift test)
+        additionalProperties: false
+        required: [min_strain, max_strain, observables]
+        properties:
+          min_strain: {type: number, minimum: 0, description: strain always discarded}
+          max_strain: {type: number, exclusiveMinimum: 0,
+                       description: the most discarded from a fresh start}
+          max_strain_chained: {type: number, exclusiveMinimum: 0,
+                               description: the most discarded from the next higher rate's
+                                 steady state (default max_strain)}
+          observables:
+            type: array
+            minItems: 1
+            items: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+            description: scalar series whose steady state is sought (p, sigma, ...)
+      production:
+        type: object
+        description: >-
+          target errors of the production, per class of run: N (the runs at N, read by
+          every figure) and N_large (the runs at N_large, fig 11c; only where N_large
+          differs from N); a class not given keeps production_strain
+        additionalProperties: false
+        properties:
+          N: {$ref: "#/$defs/production_targets"}
+          N_large: {$ref: "#/$defs/production_targets"}
+  production_targets:
+    type: object
+    additionalProperties: false
+    required: [targets, min_strain, max_strain]
+    properties:
+      targets:
+        type: object
+        minProperties: 1
+        description: >-
+          target error per summary value (engine.measure.SUMMARY): a number (absolute)
+          or a percentage string ("2%", relative to the value); all must be met
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties:
+          oneOf:
+            - {type: number, exclusiveMinimum: 0}
+            - {type: string, pattern: "^[0-9]+(\\.[0-9]+)?([eE][-+]?[0-9]+)?%$"}
+      min_strain: {type: number, minimum: 0, description: the shortest production}
+      max_strain: {type: number, exclusiveMinimum: 0, description: the longest production}
   cost:
     type: object
     description: >-

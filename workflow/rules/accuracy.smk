@@ -1,0 +1,166 @@
+# Runs whose strains are decided by accuracy (docs/stopping.md, "In the
+# workflow"): a scale's `accuracy` block gives the runs at N and those at
+# N_large (fig 11c) target errors between strain bounds, and may end the
+# warm-up at the steady state (--warmup auto). What each run is expected to
+# need, from the measured error per strain (workflow/error_per_strain.yaml),
+# is what the estimate counts and what a cluster job asks for:
+# planned_strains below is the one place that decides it.
+
+import os
+
+from analysis import accuracy as accuracy_model
+
+ERROR_PER_STRAIN_FILE = config["error_per_strain"]
+ERRORS = None
+ACCURACY = S.get("accuracy") or {}
+
+
+def _load_errors():
+    path = (ERROR_PER_STRAIN_FILE if os.path.isabs(ERROR_PER_STRAIN_FILE)
+            else os.path.join(workflow.basedir, ERROR_PER_STRAIN_FILE))
+    try:
+        return accuracy_model.load_error_model(path)
+    except ValueError as error:
+        _config_error(str(error))
+
+
+def _targets(spec):
+    """The targets of a run class's spec, as timeseries.stopping.Target."""
+    return [accuracy_model.parse_target(f"{name}={value}")
+            for name, value in spec["targets"].items()]
+
+
+def _check_accuracy():
+    """Refuse, with one line, a target that does not parse, a bound that is
+    crossed, or an observable without a measured error per strain."""
+    for scale, settings in config["scales"].items():
+        block = settings.get("accuracy") or {}
+        for run_class, spec in (block.get("production") or {}).items():
+            where = f"scales.{scale}.accuracy.production.{run_class}"
+            try:
+                targets = _targets(spec)
+                for target in targets:
+                    ERRORS.entry(target.name)
+            except ValueError as error:
+                _config_error(f"{where}.targets: {str(error).split(': ', 1)[-1]}")
+            if spec["min_strain"] > spec["max_strain"]:
+                _config_error(f"{where}: min_strain {spec['min_strain']:g} exceeds "
+                              f"max_strain {spec['max_strain']:g}")
+        warmup = block.get("warmup")
+        if warmup and warmup["min_strain"] > min(warmup["max_strain"],
+                                                 warmup.get("max_strain_chained",
+                                                            warmup["max_strain"])):
+            _config_error(f"scales.{scale}.accuracy.warmup: min_strain exceeds a max_strain")
+
+
+ERRORS = _load_errors()
+_check_accuracy()
+
+
+def run_class(wildcards):
+    """`N_large`: the large runs of fig 11c (N = N_large where it differs from
+    N); else `N` (the runs every other figure reads)."""
+    large = int(wildcards.N) == int(S["N_large"]) and int(S["N_large"]) != int(S["N"])
+    return "N_large" if large else "N"
+
+
+def production_spec(wildcards):
+    """The scale's targets and bounds for this run's class, or None (fixed
+    production_strain)."""
+    return (ACCURACY.get("production") or {}).get(run_class(wildcards))
+
+
+def auto_warmup_max(wildcards):
+    """The most strain an auto warm-up discards: max_strain from a fresh
+    start, max_strain_chained from the next higher rate's steady state."""
+    warmup = ACCURACY["warmup"]
+    if init_from(wildcards):
+        return warmup.get("max_strain_chained", warmup["max_strain"])
+    return warmup["max_strain"]
+
+
+def _fits_one_job(wildcards, warmup, strain):
+    return segments_for(SPEED.run_seconds(
+        float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
+        S["integrator"], warmup, strain)) == 1
+
+
+def planned_strains(wildcards):
+    """What a grid run discards and produces as planned, and whether its
+    strains are decided by accuracy: ``(warmup, production, accuracy)``.
+
+    Fixed: the warm-up of run_warmup and production_strain. With the
+    scale's accuracy block, the expected ones: an auto warm-up is expected to
+    discard its maximum (docs/stopping.md: no measured run was found steady
+    sooner), a production with targets ErrorModel.expected_strain. A run
+    those strains would split into segments stays fixed: the engine cannot
+    cut a run whose length it decides into planned segments
+    (--stop-at-fraction needs fixed strains)."""
+    warmup, strain = run_warmup(wildcards), S["production_strain"]
+    spec = production_spec(wildcards)
+    auto = bool(ACCURACY.get("warmup"))
+    if spec is None and not auto:
+        return warmup, strain, False
+    if auto:
+        warmup = auto_warmup_max(wildcards)
+    if spec is not None:
+        strain = ERRORS.expected_strain(
+            _targets(spec), int(wildcards.N), float(wildcards.gammadot), spec["min_strain"],
+            spec["max_strain"], ACCURACY.get("check_every", 0.1))
+    if not _fits_one_job(wildcards, warmup, strain):
+        return run_warmup(wildcards), S["production_strain"], False
+    return warmup, strain, True
+
+
+def accuracy_options(wildcards):
+    """The engine options of a run whose strains accuracy decides
+    (planned_strains), else ""."""
+    if not planned_strains(wildcards)[2]:
+        return ""
+    options = []
+    warmup = ACCURACY.get("warmup")
+    if warmup:
+        options += ["--warmup auto", f"--warmup-min-strain {warmup['min_strain']:g}",
+                    f"--warmup-max-strain {auto_warmup_max(wildcards):g}",
+                    f"--warmup-observables {','.join(warmup['observables'])}"]
+    spec = production_spec(wildcards)
+    if spec is not None:
+        options += [f"--target {name}={value}" for name, value in spec["targets"].items()]
+        options += [f"--min-strain {spec['min_strain']:g}",
+                    f"--max-strain {spec['max_strain']:g}"]
+    options.append(f"--check-every {ACCURACY.get('check_every', 0.1):g}")
+    return " ".join(options)
+
+
+def accuracy_assumptions():
+    """What the estimate assumes of accuracy-decided runs (printed)."""
+    if not ACCURACY:
+        return []
+    lines = []
+    warmup = ACCURACY.get("warmup")
+    if warmup:
+        lines.append(
+            f"auto warm-up expected to discard its maximum ({warmup['max_strain']:g} fresh, "
+            f"{warmup.get('max_strain_chained', warmup['max_strain']):g} chained): no "
+            "measured run was steady sooner (docs/stopping.md)")
+    source = ERRORS.source
+    for run_class, spec in (ACCURACY.get("production") or {}).items():
+        targets = _targets(spec)
+        parts = []
+        for target in targets:
+            e = ERRORS.entry(target.name)
+            kind = "relative" if target.relative is not None else "absolute"
+            parts.append(
+                f"{target.name}: sigma_1 = {e['sigma_1_relative' if kind == 'relative' else 'sigma_1']:.3g}"
+                f" ({kind}) at N = {ERRORS.reference_N} x (N/{ERRORS.reference_N})^-"
+                f"{e['N_exponent']:.3g}, error reliable from the measured median strain at the "
+                "nearest measured rate")
+        lines.append(
+            f"runs at {run_class}: production = clamp(max((sigma_1(N)/target)^2, reliable "
+            f"strain), {spec['min_strain']:g}, {spec['max_strain']:g}) rounded up to whole "
+            f"checks; " + "; ".join(parts))
+    lines.append(f"errors per strain from {ERROR_PER_STRAIN_FILE} ({source.get('run_files')} "
+                 f"run files; {source.get('command', '?').split(' --out')[0]})")
+    lines.append("a run those strains would split into segments keeps the fixed strains "
+                 "(the engine cannot segment an accuracy-decided run)")
+    return lines
