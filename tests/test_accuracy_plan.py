@@ -219,3 +219,22 @@ def test_crossed_strain_bounds_are_refused(tmp_path):
     out = snakemake("estimate", "-n", "--configfile", str(config), cwd=tmp_path)
     errors = [line for line in out.stderr.splitlines() if line.startswith("error: config:")]
     assert out.returncode != 0 and len(errors) == 1 and "exceeds max_strain" in errors[0]
+
+
+def test_a_run_too_long_for_one_job_keeps_its_fixed_strains(tmp_path):
+    """The engine cannot cut an accuracy-decided run into planned segments: a
+    run whose expected strains need several jobs is split with fixed strains."""
+    config_path = accuracy_config(tmp_path, warmup=False)
+    config = yaml.safe_load(config_path.read_text())
+    speed = tmp_path / "slow_engine.yaml"   # the model thinks every run takes hours
+    speed.write_text(yaml.safe_dump({"speeds": [
+        {"alpha": alpha, "integrator": integrator, "particle_steps_per_second": 0.1}
+        for alpha in (1.0, 1.02) for integrator in ("heun", "verlet")]}))
+    config.update(engine_speed=str(speed), slurm_max_runtime=60)
+    config_path.write_text(yaml.safe_dump(config))
+    out = snakemake(RUN.format(N=256), "-n", "-p", "--configfile", str(config_path),
+                    cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    commands = [line for line in out.stdout.splitlines() if "-m engine run" in line]
+    assert commands and any("--stop-at-fraction" in c for c in commands)
+    assert not any("--target" in c for c in commands)
