@@ -201,12 +201,18 @@ def error_rows(paths):
             if kind != "summary" or not math.isfinite(e.constant):
                 continue
             series = ONE_SERIES.get(name)
-            strain_ok = (reliable_strain(ds[f"{series}_series"].values, per_sample)
-                         if series is not None and f"{series}_series" in ds else None)
+            values = (ds[f"{series}_series"].values
+                      if series is not None and f"{series}_series" in ds else None)
+            strain_ok = reliable_strain(values, per_sample) if values is not None else None
+            half = (error_per_strain(values, per_sample, (0.5,)) if values is not None
+                    else None)
             rows.append({"run": str(path), "alpha": alpha, "phi": phi, "gammadot": gammadot,
                          "mu": mu, "N": N, "observable": name, "value": e.value,
                          "c": e.constant, "production_strain": e.strain,
-                         "one_series": series is not None, "reliable_strain": strain_ok})
+                         "one_series": series is not None, "reliable_strain": strain_ok,
+                         "half_to_whole": (half.prefixes[0.5] / half.constant
+                                           if half is not None and half.constant > 0
+                                           else None)})
     return rows
 
 
@@ -236,8 +242,10 @@ def error_per_strain_document(paths, reference_N, max_rate, command):
     scaling from every scene run at several N; at the rates of the study
     (``gammadot <= max_rate``) the one-run error at strain 1 (``sigma_1``,
     absolute and relative to the value) per N and scaled to
-    ``reference_N``; for the observables of one series, per shear rate, the
-    median strain by which the error is reliable (``_reliability_by_rate``)."""
+    ``reference_N``; for the observables of one series the median ratio of
+    the first half's ``c`` to the whole run's (``half_to_whole``: 1 where
+    ``err ~ 1/sqrt(S)`` holds) and, per shear rate, the median strain by
+    which the error is reliable (``_reliability_by_rate``)."""
     rows = error_rows(paths)
     if not rows:
         raise ValueError("error per strain: no summary values in the run files")
@@ -264,6 +272,10 @@ def error_per_strain_document(paths, reference_N, max_rate, command):
                  "sigma_1_range": [_sig(np.min(scaled)), _sig(np.max(scaled))],
                  "by_N": by_N}
         if mine[0]["one_series"]:
+            # c of the first half over c of the whole: 1 where err ~ 1/sqrt(S)
+            # holds, below 1 where the correlations are not yet resolved.
+            ratios = [r["half_to_whole"] for r in slow if r["half_to_whole"] is not None]
+            entry["half_to_whole"] = _sig(np.median(ratios)) if ratios else None
             entry["reliable_strain"] = _reliability_by_rate(mine)
         else:
             entry["reliable_strain"] = None

@@ -97,6 +97,9 @@ def test_the_measured_document_recovers_the_N_scaling(tmp_path):
     assert wz["sigma_1"] == pytest.approx(0.32 * math.sqrt(2 / 1024), rel=1e-2)
     assert wz["sigma_1_relative"] == pytest.approx(0.32 * math.sqrt(2 / 1024) / 0.5, rel=1e-2)
     assert sorted(wz["by_N"]) == [256, 512, 1024]
+    # white noise: err ~ 1/sqrt(S), so c of the first half is that of the whole
+    # (each blocking error of 100-200 samples uncertain by about 15-25 %)
+    assert wz["half_to_whole"] == pytest.approx(1.0, abs=0.4)
     # white noise: the block-length criterion is first met with blocks of 8 at
     # 64-80 samples (prefixes every 10 samples): strain 0.7 or 0.8
     reliable = wz["reliable_strain"][1e-4]

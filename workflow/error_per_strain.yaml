@@ -80,6 +80,7 @@ observables:
         runs: 8
         sigma_1: 0.35
         sigma_1_relative: 0.0227
+    half_to_whole: 0.77
     reliable_strain:
       1.0e-05:
         runs: 2
@@ -264,6 +265,7 @@ observables:
         runs: 8
         sigma_1: 4.93e-05
         sigma_1_relative: 0.0161
+    half_to_whole: 0.687
     reliable_strain:
       1.0e-05:
         runs: 2
@@ -376,6 +378,7 @@ observables:
         runs: 8
         sigma_1: 6.24e-07
         sigma_1_relative: 0.0227
+    half_to_whole: 0.77
     reliable_strain:
       1.0e-05:
         runs: 2
@@ -440,6 +443,7 @@ observables:
         runs: 8
         sigma_1: 1.12e-05
         sigma_1_relative: 0.0227
+    half_to_whole: 0.77
     reliable_strain:
       1.0e-05:
         runs: 2
@@ -600,6 +604,7 @@ observables:
         runs: 8
         sigma_1: 0.0093
         sigma_1_relative: 0.0187
+    half_to_whole: 0.823
     reliable_strain:
       1.0e-05:
         runs: 2
