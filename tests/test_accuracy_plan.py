@@ -241,3 +241,13 @@ def test_a_run_too_long_for_one_job_keeps_its_fixed_strains(tmp_path):
     commands = [line for line in out.stdout.splitlines() if "-m engine run" in line]
     assert commands and any("--stop-at-fraction" in c for c in commands)
     assert not any("--target" in c for c in commands)
+
+
+def test_targets_of_a_class_without_runs_are_refused(tmp_path):
+    config_path = accuracy_config(tmp_path, warmup=False)
+    config = yaml.safe_load(config_path.read_text())
+    config["scales"]["accuracy"]["N_large"] = config["scales"]["accuracy"]["N"]
+    config_path.write_text(yaml.safe_dump(config))
+    out = snakemake("estimate", "-n", "--configfile", str(config_path), cwd=tmp_path)
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error: config:")]
+    assert out.returncode != 0 and len(errors) == 1 and "N_large equals N" in errors[0]

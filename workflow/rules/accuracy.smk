@@ -43,6 +43,9 @@ def _check_accuracy():
                     ERRORS.entry(target.name)
             except ValueError as error:
                 _config_error(f"{where}.targets: {str(error).split(': ', 1)[-1]}")
+            if run_class == "N_large" and int(settings["N_large"]) == int(settings["N"]):
+                _config_error(f"{where}: N_large equals N, so every run is of class N "
+                              f"(give the targets under production.N)")
             if spec["min_strain"] > spec["max_strain"]:
                 _config_error(f"{where}: min_strain {spec['min_strain']:g} exceeds "
                               f"max_strain {spec['max_strain']:g}")
