@@ -11,7 +11,6 @@ import os
 from analysis import accuracy as accuracy_model
 
 ERROR_PER_STRAIN_FILE = config["error_per_strain"]
-ERRORS = None
 ACCURACY = S.get("accuracy") or {}
 
 
@@ -82,12 +81,6 @@ def auto_warmup_max(wildcards):
     return warmup["max_strain"]
 
 
-def _fits_one_job(wildcards, warmup, strain):
-    return segments_for(SPEED.run_seconds(
-        float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
-        S["integrator"], warmup, strain)) == 1
-
-
 def planned_strains(wildcards):
     """What a grid run discards and produces as planned, and whether its
     strains are decided by accuracy: ``(warmup, production, accuracy)``.
@@ -110,7 +103,7 @@ def planned_strains(wildcards):
         strain = ERRORS.expected_strain(
             _targets(spec), int(wildcards.N), float(wildcards.gammadot), spec["min_strain"],
             spec["max_strain"], ACCURACY.get("check_every", 0.1))
-    if not _fits_one_job(wildcards, warmup, strain):
+    if segments_for(strain_seconds(wildcards, warmup, strain)) > 1:
         return run_warmup(wildcards), S["production_strain"], False
     return warmup, strain, True
 

@@ -21,14 +21,19 @@ SPEED = cost_model.load_speed(ENGINE_SPEED_FILE if os.path.isabs(ENGINE_SPEED_FI
 SLURM_MAX_RUNTIME = config["slurm_max_runtime"]
 
 
-def run_seconds(wildcards):
-    """Expected CPU seconds of one run of the grid (analysis.cost: steps times
-    N over the measured speed) at its planned strains (accuracy.smk,
-    planned_strains)."""
-    warmup, strain, _ = planned_strains(wildcards)
+def strain_seconds(wildcards, warmup, strain):
+    """Expected CPU seconds of a grid run of ``warmup`` + ``strain``
+    (analysis.cost: steps times N over the measured speed)."""
     return SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
         S["integrator"], warmup, strain)
+
+
+def run_seconds(wildcards):
+    """Expected CPU seconds of one run of the grid at its planned strains
+    (accuracy.smk, planned_strains)."""
+    warmup, strain, _ = planned_strains(wildcards)
+    return strain_seconds(wildcards, warmup, strain)
 
 
 def segments_for(seconds):
