@@ -22,6 +22,14 @@ so for a summary that is one series over a constant (``wz_over_gammadot =
 
 The production strain of ``k`` samples is ``k`` times the run's
 ``sample_interval``.
+
+For a scale's plan (``python -m analysis error-per-strain``,
+``workflow/error_per_strain.yaml``), ``error_per_strain_document`` pools
+many run files: per observable the one-run error at strain 1, its ``N``
+scaling, and the strain by which a run's error is reliable (a run never
+stops on an unreliable error); ``ErrorModel.expected_strain`` turns those
+into the production strain targets are expected to need
+(docs/stopping.md, "Expected strains").
 """
 import dataclasses
 import math
