@@ -130,17 +130,25 @@ def accuracy_options(wildcards):
 
 def accuracy_assumptions():
     """What the estimate assumes of accuracy-decided runs (printed)."""
-    if not ACCURACY:
-        return []
-    lines = []
     warmup = ACCURACY.get("warmup")
+    fixed = (f"warm-up fixed: {S['warmup_strain']:g} from a fresh start, "
+             f"{S.get('warmup_strain_chained', S['warmup_strain']):g} from the next higher "
+             "rate's steady state")
+    if not ACCURACY:
+        return [fixed]
+    lines = [] if warmup else [fixed + " (docs/stopping.md, \"The warm-up\")"]
     if warmup:
         lines.append(
             f"auto warm-up expected to discard its maximum ({warmup['max_strain']:g} fresh, "
             f"{warmup.get('max_strain_chained', warmup['max_strain']):g} chained): no "
             "measured run was steady sooner (docs/stopping.md)")
     source = ERRORS.source
-    for run_class, spec in (ACCURACY.get("production") or {}).items():
+    production = ACCURACY.get("production") or {}
+    lines.extend(f"runs at {run_class}: fixed production strain "
+                 f"{S['production_strain']:g} (no targets)"
+                 for run_class in ("N", "N_large") if run_class not in production
+                 and (run_class == "N" or int(S["N_large"]) != int(S["N"])))
+    for run_class, spec in production.items():
         targets = _targets(spec)
         parts = []
         for target in targets:
