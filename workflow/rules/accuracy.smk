@@ -129,14 +129,14 @@ def accuracy_options(wildcards):
 
 
 def accuracy_assumptions():
-    """What the estimate assumes of accuracy-decided runs (printed)."""
+    """What the estimate assumes of the runs' strains (printed)."""
     warmup = ACCURACY.get("warmup")
     fixed = (f"warm-up fixed: {S['warmup_strain']:g} from a fresh start, "
              f"{S.get('warmup_strain_chained', S['warmup_strain']):g} from the next higher "
              "rate's steady state")
     if not ACCURACY:
         return [fixed]
-    lines = [] if warmup else [fixed + " (docs/stopping.md, \"The warm-up\")"]
+    lines = [] if warmup else [f"{fixed} (docs/stopping.md, \"The warm-up\")"]
     if warmup:
         lines.append(
             f"auto warm-up expected to discard its maximum ({warmup['max_strain']:g} fresh, "
