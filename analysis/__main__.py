@@ -128,8 +128,13 @@ def _engine_speed(args):
 
     from . import cost
 
+    size_lines = None
+    if args.sizes:
+        with open(args.sizes) as handle:
+            size_lines = handle.readlines()
     with open(args.bench) as handle:
-        document = cost.speed_document(handle, args.command, args.machine)
+        document = cost.speed_document(handle, args.command, args.machine, size_lines,
+                                       args.size_command)
     header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
               "# Used by the run-time estimates (workflow/rules/cluster.smk) and by\n"
               "# `snakemake estimate`. Regenerate (docs/performance.md):\n"
@@ -268,6 +273,10 @@ def main(argv=None):
     p.add_argument("--command", required=True, help="the bench command that was run")
     p.add_argument("--machine", required=True, help="where it ran (CPU, threads)")
     p.add_argument("--out", required=True, help="the speed file to write (YAML)")
+    p.add_argument("--sizes", default=None, metavar="SIZES.jsonl",
+                   help="bench lines at several N under one short warm-up: adds a row "
+                        "per other N, the main speed times the measured ratio")
+    p.add_argument("--size-command", default=None, help="the bench command of --sizes")
     p.set_defaults(handler=_engine_speed)
     p = sub.add_parser("compare", help="our results against the study's reported values "
                                        "and trends (analysis/study.yaml)")

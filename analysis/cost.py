@@ -199,29 +199,69 @@ def load_speed(path):
     return EngineSpeed(rows, source)
 
 
-def speed_document(bench_lines, command, machine):
-    """The speed table (a dict for YAML) from ``engine bench`` JSON lines;
-    repeated (alpha, integrator) measurements are averaged."""
+def _bench_speeds(lines):
+    """``({(alpha, integrator, N): [speeds]}, context)`` of ``engine bench``
+    JSON lines (other lines skipped)."""
     measured = {}
     context = {}
-    for line in bench_lines:
+    for line in lines:
         line = line.strip()
         if not line.startswith("{"):
             continue
         record = json.loads(line)
+        if int(record.get("threads", 1)) != 1:
+            continue  # the table is of one thread
         key = (float(record["alpha"]), str(record["integrator"]),
                int(record.get("N", REFERENCE_N)))
         measured.setdefault(key, []).append(float(record["particle_steps_per_second"]))
         context = {k: record[k] for k in ("phi", "gammadot", "dt", "threads",
-                                          "numba_version") if k in record}
+                                          "numba_version", "warmup_strain") if k in record}
+    return measured, context
+
+
+def speed_document(bench_lines, command, machine, size_lines=None, size_command=None):
+    """The speed table (a dict for YAML) from ``engine bench`` JSON lines
+    (one thread; repeated (alpha, integrator) measurements are averaged).
+
+    ``size_lines``: bench lines at several ``N`` under one common condition
+    (a short warm-up: a steady-state warm-up of ``N = 65536`` would take an
+    hour per aspect ratio). A size ``N`` other than the main lines' then gets
+    the row ``speed(N) = speed_main(N_ref) x speed_size(N) / speed_size(N_ref)``
+    per (alpha, integrator) measured at both: the ratio between sizes under
+    the common condition, applied to the steady-state speed. Each such row
+    keeps its measured speed and ratio (``size_bench_speed``, ``size_ratio``)."""
+    measured, context = _bench_speeds(bench_lines)
     if not measured:
         raise CostError("engine speed: no benchmark lines (JSON) in the input")
-    return {
-        "command": command, "machine": machine, "context": context,
-        "speeds": [{"alpha": a, "integrator": i, "N": n,
-                    "particle_steps_per_second": float(f"{np.mean(v):.4g}")}
-                   for (a, i, n), v in sorted(measured.items())],
-    }
+    speeds = [{"alpha": a, "integrator": i, "N": n,
+               "particle_steps_per_second": float(f"{np.mean(v):.4g}")}
+              for (a, i, n), v in sorted(measured.items())]
+    document = {"command": command, "machine": machine, "context": context}
+    if size_lines is not None:
+        sized, size_context = _bench_speeds(size_lines)
+        main_N = {n for _, _, n in measured}
+        if len(main_N) != 1:
+            raise CostError("engine speed: with size lines, the main lines must be of one N")
+        reference = main_N.pop()
+        added = 0
+        for (a, i, n), values in sorted(sized.items()):
+            if n == reference or (a, i, reference) not in sized \
+                    or (a, i, reference) not in measured:
+                continue
+            ratio = float(np.mean(values)) / float(np.mean(sized[(a, i, reference)]))
+            speeds.append({"alpha": a, "integrator": i, "N": n,
+                           "particle_steps_per_second": float(
+                               f"{np.mean(measured[(a, i, reference)]) * ratio:.4g}"),
+                           "size_bench_speed": float(f"{np.mean(values):.4g}"),
+                           "size_ratio": float(f"{ratio:.4g}")})
+            added += 1
+        if not added:
+            raise CostError("engine speed: the size lines share no (alpha, integrator) "
+                            f"with the main lines at N = {reference}")
+        document["size_command"] = size_command
+        document["size_context"] = size_context
+    document["speeds"] = speeds
+    return document
 
 
 # --------------------------------------------------------------------------

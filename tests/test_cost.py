@@ -96,6 +96,31 @@ def test_speed_table_from_bench_lines_round_trips(tmp_path):
         cost.speed_document(["not json"], "c", "m")
 
 
+def test_speed_rows_at_other_sizes_scale_the_steady_speed_by_the_measured_ratio():
+    main = [json.dumps({"alpha": a, "integrator": "heun", "particle_steps_per_second": v,
+                        "N": 1024, "threads": 1}) for a, v in [(1.0, 6e6), (2.0, 1e6)]]
+    # short warm-up at three sizes (and a two-thread line, not part of the table)
+    sizes = [json.dumps({"alpha": a, "integrator": "heun", "particle_steps_per_second": v,
+                         "N": n, "threads": 1})
+             for a, n, v in [(1.0, 1024, 8e6), (1.0, 65536, 4e6), (2.0, 1024, 1.5e6),
+                             (2.0, 65536, 1.2e6), (2.0, 8192, 1.5e6)]]
+    sizes.append(json.dumps({"alpha": 1.0, "integrator": "heun", "N": 65536,
+                             "particle_steps_per_second": 9e9, "threads": 2}))
+    document = cost.speed_document(main, "bench", "m", sizes, "bench --N ...")
+    rows = {(r["alpha"], r["N"]): r for r in document["speeds"]}
+    assert rows[(1.0, 65536)]["particle_steps_per_second"] == pytest.approx(3e6)  # 6e6 x 1/2
+    assert rows[(1.0, 65536)]["size_ratio"] == pytest.approx(0.5)
+    assert rows[(2.0, 65536)]["particle_steps_per_second"] == pytest.approx(8e5)
+    assert rows[(2.0, 8192)]["particle_steps_per_second"] == pytest.approx(1e6)
+    assert rows[(1.0, 1024)]["particle_steps_per_second"] == 6e6  # the steady speed itself
+    speed = cost.EngineSpeed(tuple((r["alpha"], r["integrator"],
+                                    r["particle_steps_per_second"], r["N"])
+                                   for r in document["speeds"]))
+    assert speed.size_factor(1.0, "heun", 65536) == pytest.approx(0.5)
+    with pytest.raises(cost.CostError, match="share no"):
+        cost.speed_document(main, "b", "m", [sizes[1]], "c")
+
+
 def test_the_repository_speed_table_loads():
     from pathlib import Path
 
