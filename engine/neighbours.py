@@ -230,3 +230,81 @@ def needs_rebuild(max_displacement, strain_since_build, largest_reach, skin, mar
     s = np.sqrt(1.0 + 0.25 * strain_since_build * strain_since_build) \
         - 0.5 * strain_since_build
     return 2.0 * max_displacement + margin >= s * (largest_reach + skin) - largest_reach
+
+
+# -- Numbering particles along space -------------------------------------------
+#
+# The force pass sweeps the pair list in the order of the particles' numbers,
+# and reaches each partner ``j > i`` of a particle through its number. When
+# neighbours have nearby numbers, the partners' data are still in cache from
+# the rows just before; when they do not, every partner costs a miss. At
+# N = 1024 everything fits in the core's L2 cache and the numbering does not
+# matter; at N = 65536 it does (docs/performance.md, "Large N"). The start is
+# numbered along space (``prepare.random_state``); a long run scrambles that
+# numbering by non-affine motion, so ``System`` numbers the particles anew at
+# neighbour rebuilds from ``RENUMBER_MIN_N`` particles on (``species_order``,
+# ``renumber_pairs``; tests/test_neighbours.py).
+
+#: Thickness (in d_s) of the y and z slabs of ``spatial_order``.
+ORDER_SLAB = 2.0
+
+
+def spatial_order(pos, box_length):
+    """Indices that order positions by slab in ``y`` (the gradient
+    direction), then by slab in ``z``, then by ``x``; ``pos`` wrapped into
+    the box.
+
+    Particles that are neighbours then sit close in memory, which keeps the
+    force loops in cache for large ``N``. Ordering by ``y`` first keeps that
+    locality under shear: the flow carries particles along ``x`` but they
+    leave their ``y`` slab only by slow non-affine motion; and the threads'
+    blocks of consecutive numbers (``forces.block_plan``) are then slabs in
+    ``y`` with few pairs between them.
+    """
+    slabs = max(1, int(box_length / ORDER_SLAB))
+    width = box_length / slabs
+    return np.lexsort((pos[:, 0], np.floor(pos[:, 2] / width),
+                       np.floor(pos[:, 1] / width)))
+
+
+def species_order(pos, box_length):
+    """A renumbering along space that keeps every particle's parity.
+
+    Returns ``order`` (int64, ``(N,)``): new particle ``m`` is old particle
+    ``order[m]``. The even (small) and the odd (big) particles are each
+    taken in ``spatial_order`` and interleaved, so that even numbers stay
+    small particles and odd ones big (``Particles``): the per-particle
+    constants do not move. Neighbours end up within a few tens of numbers of
+    each other plus the drift between the two species' counts along the
+    order (``O(sqrt N)``).
+    """
+    by_space = spatial_order(pos, box_length)
+    order = np.empty(pos.shape[0], dtype=np.int64)
+    order[0::2] = by_space[by_space % 2 == 0]
+    order[1::2] = by_space[by_space % 2 == 1]
+    return order
+
+
+def renumber_pairs(row_start, partner, lam, order):
+    """The pair list ``(row_start, partner)`` with its warm starts ``lam``
+    after the renumbering ``order`` (``species_order``: new ``m`` is old
+    ``order[m]``). Returns ``(row_start, partner, lam)`` in the new numbers,
+    rows sorted as ``build_pair_list`` sorts them.
+
+    A pair whose members swap roles (the old second member has the smaller
+    new number) takes ``1 - lam``: the Perram–Wertheim function of the
+    pair ``(B, A)`` at ``lam`` is that of ``(A, B)`` at ``1 - lam``
+    (docs/model.md, section 3)."""
+    n = row_start.shape[0] - 1
+    new_number = np.empty(n, dtype=np.int64)
+    new_number[order] = np.arange(n)
+    a = new_number[np.repeat(np.arange(n), np.diff(row_start))]
+    b = new_number[partner]
+    swapped = a > b
+    low = np.where(swapped, b, a)
+    high = np.where(swapped, a, b)
+    values = np.where(swapped, 1.0 - lam, lam)
+    by_row = np.lexsort((high, low))
+    new_row_start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(low, minlength=n), out=new_row_start[1:])
+    return new_row_start, high[by_row], values[by_row]

@@ -13,7 +13,7 @@ The same seed always gives the same state.
 """
 import numpy as np
 
-from .neighbours import max_nonaffine_displacement, needs_rebuild
+from .neighbours import max_nonaffine_displacement, needs_rebuild, spatial_order
 from .rotation import random_quaternions
 
 #: FIRE parameters: those recommended by Bitzek et al., with a maximum step
@@ -25,26 +25,6 @@ FIRE_DT_GROW = 1.1
 FIRE_DT_SHRINK = 0.5
 FIRE_MIX_START = 0.1
 FIRE_MIX_DECAY = 0.99
-
-
-#: Thickness (in d_s) of the y and z slabs by which the initial positions are
-#: ordered (see ``spatial_order``).
-ORDER_SLAB = 2.0
-
-
-def spatial_order(pos, box_length):
-    """Indices that order positions by slab in ``y`` (the gradient
-    direction), then by slab in ``z``, then by ``x``.
-
-    Particles that are neighbours then sit close in memory, which keeps the
-    force loops in cache for large ``N``. Ordering by ``y`` first keeps that
-    locality under shear: the flow carries particles along ``x`` but they
-    leave their ``y`` slab only by slow non-affine motion.
-    """
-    slabs = max(1, int(box_length / ORDER_SLAB))
-    width = box_length / slabs
-    return np.lexsort((pos[:, 0], np.floor(pos[:, 2] / width),
-                       np.floor(pos[:, 1] / width)))
 
 
 def random_state(scene):

@@ -29,11 +29,17 @@ from .scene import Scene
 #: a step (see ``neighbours.needs_rebuild``).
 REBUILD_MARGIN_FRACTION = 0.1
 
-#: Arrays and scalars that make up the dynamical state.
+#: Particles from which ``System`` numbers the particles anew along space at
+#: every neighbour rebuild of a run (``neighbours.species_order``): below it
+#: all of a step's data fit in a core's L2 cache and the numbering costs
+#: nothing (docs/performance.md, "Large N").
+RENUMBER_MIN_N = 4096
+
 #: Largest non-affine displacement per step, as a fraction of the smallest
 #: semi-axis, before a run is stopped as unstable (see ``_check_stable``).
 MAX_STEP_FRACTION = 0.25
 
+#: Arrays and scalars that make up the dynamical state.
 STATE_ARRAYS = ("pos", "vel", "omega", "quat", "force", "torque", "row_start",
                 "partner", "pair_lam", "build_pos")
 STATE_SCALARS = ("step", "offset", "strain_since_build", "strain_start")
@@ -105,6 +111,10 @@ class System:
         #: Neighbour-list rebuilds by this object, and the wall time they took.
         self.neighbour_rebuilds = 0
         self.rebuild_seconds = 0.0
+        #: Whether the rebuilds of ``advance_steps`` number the particles anew
+        #: along space (``renumber``), and how often that has happened.
+        self.renumbers = n >= RENUMBER_MIN_N
+        self.renumberings = 0
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -176,7 +186,7 @@ class System:
             remaining -= done
             self._check_stable()
             if rebuild:
-                self.rebuild_neighbours()
+                self.rebuild_neighbours(renumber=self.renumbers)
 
     def _check_stable(self):
         """Stop with a clear message when the integration has left its
@@ -212,12 +222,15 @@ class System:
         self.advance_steps(self.steps_for_strain(strain))
 
     # -- neighbours and forces ---------------------------------------------------
-    def rebuild_neighbours(self):
+    def rebuild_neighbours(self, renumber=False):
         """Wrap positions into the box and rebuild the Verlet list, carrying the
-        warm-start ``lam`` of pairs that stay listed."""
+        warm-start ``lam`` of pairs that stay listed; with ``renumber``,
+        number the particles anew along space first (``_renumber``)."""
         started = time.perf_counter()
         scene = self.scene
         wrap_positions(self.pos, self.vel, self.box_length, self.offset, scene.gammadot)
+        if renumber:
+            self._renumber()
         row_start, partner = neighbours.build_pair_list(
             self.pos, self.particles.semi_major, scene.skin, self.box_length,
             self.offset, False)
@@ -233,6 +246,22 @@ class System:
         self._index_pairs()
         self.neighbour_rebuilds += 1
         self.rebuild_seconds += time.perf_counter() - started
+
+    def _renumber(self):
+        """Number the particles anew along space, keeping each one's parity
+        (and so its size: ``neighbours.species_order``). The state arrays and
+        the pair list with its warm starts follow; the physics does not
+        change, only the order of the sums (and so the last bits). Only
+        ``rebuild_neighbours`` calls it: positions wrapped, and the list it
+        renumbers is replaced by a new one at once."""
+        order = neighbours.species_order(self.pos, self.box_length)
+        for name in ("pos", "vel", "omega", "force", "torque", "_axis"):
+            setattr(self, name, getattr(self, name)[order])
+        if self.variant.spheroid:
+            self.quat = self.quat[order]
+        self.row_start, self.partner, self.pair_lam = neighbours.renumber_pairs(
+            self.row_start, self.partner, self.pair_lam, order)
+        self.renumberings += 1
 
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(

@@ -157,3 +157,99 @@ def test_no_contact_missed_during_sheared_run(alpha, integrator):
     assert rebuilds >= 5
     assert offset_wraps >= 1
     assert overlapping_seen > 400 * scene.N     # a dense system: many candidates
+
+
+# -- Numbering along space (neighbours.species_order, renumber_pairs) ----------
+
+def test_species_order_keeps_every_parity_and_follows_space():
+    from engine.neighbours import ORDER_SLAB, species_order
+    box = Scene(N=300, alpha=1.0, phi=0.5).box_length
+    n = 301  # odd: one more small particle than big ones
+    pos = np.random.default_rng(3).uniform(0.0, box, size=(n, 3))
+    order = species_order(pos, box)
+    assert np.array_equal(np.sort(order), np.arange(n))
+    assert np.all(order[0::2] % 2 == 0) and np.all(order[1::2] % 2 == 1)
+    width = box / max(1, int(box / ORDER_SLAB))
+    for parity in (0, 1):
+        p = pos[order[parity::2]]
+        key = np.stack([np.floor(p[:, 1] / width), np.floor(p[:, 2] / width), p[:, 0]], 1)
+        steps = np.diff(key, axis=0)
+        # lexicographically non-decreasing: the first nonzero difference is > 0
+        nonzero = steps != 0
+        leading = steps[np.arange(len(steps)), nonzero.argmax(axis=1)]
+        assert np.all(leading >= 0)
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.2731])
+def test_a_renumbered_list_is_the_list_of_the_renumbered_particles(fraction):
+    """``renumber_pairs`` gives exactly the list built from the renumbered
+    positions, and every pair keeps its warm start, as ``1 - lam`` where its
+    members swap roles."""
+    from engine.neighbours import renumber_pairs, species_order
+    scene = Scene(N=400, alpha=2.0, phi=0.4)
+    box = scene.box_length
+    offset = fraction * box
+    pos = random_configuration(scene, seed=5)
+    a = Particles.of(scene).semi_major
+    row_start, partner = build_pair_list(pos, a, scene.skin, box, offset, False)
+    lam = np.random.default_rng(6).uniform(0.05, 0.95, partner.shape[0])
+    order = species_order(pos, box)
+    new_row_start, new_partner, new_lam = renumber_pairs(row_start, partner, lam, order)
+    built = build_pair_list(pos[order], a, scene.skin, box, offset, False)
+    assert np.array_equal(new_row_start, built[0])
+    assert np.array_equal(new_partner, built[1])
+    old_first = np.repeat(np.arange(scene.N), np.diff(row_start))
+    old_lam = dict(zip(zip(old_first.tolist(), partner.tolist()), lam.tolist()))
+    new_first = np.repeat(np.arange(scene.N), np.diff(new_row_start))
+    swapped = 0
+    for m, j, value in zip(new_first.tolist(), new_partner.tolist(), new_lam.tolist()):
+        i_old, j_old = int(order[m]), int(order[j])
+        if i_old < j_old:
+            assert value == old_lam[(i_old, j_old)]
+        else:
+            assert value == 1.0 - old_lam[(j_old, i_old)]
+            swapped += 1
+    assert swapped > 0
+
+
+def _by_species_and_place(system):
+    """Positions (wrapped) and velocities sorted by parity and position:
+    comparable between numberings."""
+    pos = system.pos.copy()
+    vel = system.vel.copy()
+    wrap_positions(pos, vel, system.box_length, system.offset, system.scene.gammadot)
+    parity = np.arange(system.scene.N) % 2
+    order = np.lexsort((pos[:, 2], pos[:, 0], np.round(pos[:, 1], 6), parity))
+    return pos[order], vel[order]
+
+
+@pytest.mark.parametrize("alpha", [1.0, 1.5])
+def test_renumbering_runs_the_same_physics_and_resumes_bit_for_bit(alpha, monkeypatch):
+    """A run that numbers its particles anew at every rebuild follows the
+    run that does not, to rounding (the sums run in another order); and its
+    state continues bit for bit."""
+    import engine.system as system_module
+    scene = Scene(N=256, alpha=alpha, phi=0.62, gammadot=1e-3)
+    start = System.create(scene).state()
+    plain = System(scene, start)
+    monkeypatch.setattr(system_module, "RENUMBER_MIN_N", 1)
+    renumbered = System(scene, start)
+    assert renumbered.renumbers and not plain.renumbers
+    plain.advance_strain(0.2)
+    renumbered.advance_strain(0.2)
+    assert renumbered.renumberings == renumbered.neighbour_rebuilds >= 2
+    assert not np.array_equal(renumbered.pos, plain.pos)  # it did renumber
+    pos_a, vel_a = _by_species_and_place(plain)
+    pos_b, vel_b = _by_species_and_place(renumbered)
+    np.testing.assert_allclose(pos_b, pos_a, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(vel_b, vel_a, rtol=0, atol=1e-9)
+    energy_a, contacts_a = plain.elastic_energy()
+    energy_b, contacts_b = renumbered.elastic_energy()
+    assert contacts_a == contacts_b
+    assert energy_b == pytest.approx(energy_a, rel=1e-8)
+    resumed = System(scene, renumbered.state())
+    renumbered.advance_strain(0.02)
+    resumed.advance_strain(0.02)
+    assert resumed.renumberings > 0
+    for name in ("pos", "vel", "omega", "quat", "partner", "pair_lam"):
+        assert np.array_equal(getattr(resumed, name), getattr(renumbered, name)), name
