@@ -238,11 +238,12 @@ def needs_rebuild(max_displacement, strain_since_build, largest_reach, skin, mar
 # and reaches each partner ``j > i`` of a particle through its number. When
 # neighbours have nearby numbers, the partners' data are still in cache from
 # the rows just before; when they do not, every partner costs a miss. At
-# N = 1024 everything fits in the core's L2 cache and the numbering does not
-# matter; at N = 65536 it does (docs/performance.md, "Large N"). The start is
-# numbered along space (``prepare.random_state``); a long run scrambles that
-# numbering by non-affine motion, so ``System`` numbers the particles anew at
-# neighbour rebuilds from ``RENUMBER_MIN_N`` particles on (``species_order``,
+# N = 1024 everything fits in the core's L2 cache and the numbering matters
+# little; at N = 65536 a scrambled numbering costs about twice the time
+# (docs/performance.md, "Numbering anew at rebuilds"). The start is numbered
+# along space (``prepare.random_state``); a long run scrambles that numbering
+# by non-affine motion, so ``System`` numbers the particles anew at neighbour
+# rebuilds from ``system.RENUMBER_MIN_N`` particles on (``species_order``,
 # ``renumber_pairs``; tests/test_neighbours.py).
 
 #: Thickness (in d_s) of the y and z slabs of ``spatial_order``.

@@ -31,8 +31,8 @@ REBUILD_MARGIN_FRACTION = 0.1
 
 #: Particles from which ``System`` numbers the particles anew along space at
 #: every neighbour rebuild of a run (``neighbours.species_order``): below it
-#: all of a step's data fit in a core's L2 cache and the numbering costs
-#: nothing (docs/performance.md, "Large N").
+#: a step's data fit in a core's L2 cache and the numbering matters little
+#: (docs/performance.md, "Numbering anew at rebuilds").
 RENUMBER_MIN_N = 4096
 
 #: Largest non-affine displacement per step, as a fraction of the smallest
