@@ -305,8 +305,10 @@ def _add_checkpoint_options(p, spec, exit_resume):
                     help="ignore an existing checkpoint (and output) and start over")
     ck.add_argument("--stop-at-fraction", type=_fraction, default=None, metavar="k/K",
                     help="run one segment of a run split over several jobs: stop at "
-                         "whole step floor(k S / K) of the run's S steps and write the "
-                         "state there, as a checkpoint, to --out (exit 0)")
+                         "whole step floor(k S / K) of the run's S steps (with "
+                         "accuracy rules: of the longest run) and write the state there, "
+                         "as a checkpoint, to --out (exit 0); a run its rules end sooner "
+                         "writes its finished state, which the later segments pass on")
     ck.add_argument("--resume-from", default=None, metavar="FILE.npz",
                     help="start from this checkpoint of the same run (e.g. the previous "
                          "segment's --out) unless --checkpoint already exists")

@@ -47,6 +47,11 @@ schedule and writes its state there, as a checkpoint, to its output file
 instead of the run file; the next segment starts from that file
 (``resume_from``), and the last one writes the run file. Where the run is cut
 changes nothing in the result (same as any resume; tests/test_segments.py).
+With accuracy rules the segments cut the longest run the schedule allows; a
+run that ends (its targets reached) inside segment k writes its finished
+state as segment k's file, and the segments after it and the last job only
+pass that state on: each resumes it, finds the run over, and writes it out
+again (the last one as the run file).
 
 Early stop: with ``max_wall_time`` the run stops before a chunk that could
 carry it past the limit (using the longest chunk and checkpoint seen so far,
@@ -473,7 +478,8 @@ def execute(scene, spec, out, checkpoint=None, restart=False, init_from=None,
     from when ``checkpoint`` does not exist yet; ``segment_end``: end at this
     step of the schedule (``0 <= segment_end < total steps``) and write the
     state there, as a checkpoint, to ``out`` (status ``"segment"``; module
-    docstring). Returns an ``Outcome``.
+    docstring), or the finished state where accuracy rules end the run
+    sooner. Returns an ``Outcome``.
 
     Raises ``RunError``, ``checkpoint.CheckpointError``,
     ``output.OutputError`` or ``SceneError`` with one-line messages.
@@ -538,6 +544,11 @@ def _execute(scene, spec, out, checkpoint, restart, init_from, max_wall_time, pr
         else AccuracyRule(scene, spec, schedule)
     status, reason = _advance(run, rule, sampler, clock, checkpointer, stops,
                               ProgressReport(progress, scene, schedule))
+    if status == "complete" and segment_end is not None:
+        # An accuracy rule ended the run inside this segment: the segment's
+        # file holds the finished state, which the later segments and the
+        # run file's job resume and pass on (module docstring, "Segments").
+        status, reason = "segment", "the run is over: its accuracy rules ended it"
     if status == "complete":
         return _write_run_file(run, rule, scene, spec, clock, checkpointer, out)
     return _conclude_early(status, reason, run, clock, checkpointer, out, log)
@@ -1075,9 +1086,6 @@ def _check_request(scene, spec, out, restart, threads, max_wall_time, segment_en
     schedule = Schedule.of(scene, spec)
     if max_wall_time is not None and not (max_wall_time > 0):
         raise RunError(f"run: max_wall_time = {max_wall_time} must be > 0")
-    if segment_end is not None and not spec.fixed_strains:
-        raise RunError("run: segments (--stop-at-fraction) need fixed strains: where a "
-                       "run with --warmup auto or --target ends is not known in advance")
     if scene.is_sphere and any(t.name == "W" for t in spec.targets):
         raise RunError("run: target 'W' is not defined for spheres (alpha = 1)")
     if segment_end is not None and not 0 <= segment_end < schedule.total_steps:
@@ -1142,8 +1150,8 @@ def _conclude_early(status, reason, run, clock, checkpointer, out, log):
     if status == "segment":
         checkpointer.save(run, clock, path=out)
         checkpointer.discard()
-        log(f"segment done {where}: state written to {out} (continue with "
-            f"--resume-from {out})")
+        log(f"segment done {where} ({reason}): state written to {out} (continue "
+            f"with --resume-from {out})")
     else:
         checkpointer.save(run, clock)
         log(f"stopped ({reason}) {where}; checkpoint {checkpointer.path}: run again "

@@ -224,9 +224,9 @@ def test_crossed_strain_bounds_are_refused(tmp_path):
     assert out.returncode != 0 and len(errors) == 1 and "exceeds max_strain" in errors[0]
 
 
-def test_a_run_too_long_for_one_job_keeps_its_fixed_strains(tmp_path):
-    """The engine cannot cut an accuracy-decided run into planned segments: a
-    run whose expected strains need several jobs is split with fixed strains."""
+def test_a_run_too_long_for_one_job_keeps_its_targets_in_every_segment(tmp_path):
+    """A run whose longest strains need several jobs is split into segments
+    that all carry its accuracy rules (tests/test_cluster.py runs one)."""
     config_path = accuracy_config(tmp_path, warmup=False)
     config = yaml.safe_load(config_path.read_text())
     speed = tmp_path / "slow_engine.yaml"   # the model thinks every run takes hours
@@ -240,7 +240,7 @@ def test_a_run_too_long_for_one_job_keeps_its_fixed_strains(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     commands = [line for line in out.stdout.splitlines() if "-m engine run" in line]
     assert commands and any("--stop-at-fraction" in c for c in commands)
-    assert not any("--target" in c for c in commands)
+    assert all("--target p=2%" in c and "--max-strain 0.04" in c for c in commands)
 
 
 def test_targets_of_a_class_without_runs_are_refused(tmp_path):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from engine import Scene, measure, output, run
+from engine import checkpoint as ckpt
 from engine.cli import main, parse_target
 from engine.prepare import initial_state
 from timeseries import stopping
@@ -102,6 +103,19 @@ def test_auto_warmup_cuts_the_series_of_the_same_trajectory(auto_run, tmp_path):
     np.testing.assert_array_equal(auto_run.system.pos, whole.system.pos)
 
 
+def assert_same_run(reference, other):
+    """Two run files of the same run: every variable bit for bit, and the
+    rules' decisions and the phases as run."""
+    a, b = output.read_run(reference), output.read_run(other)
+    assert set(a.variables) == set(b.variables)
+    for name in a.variables:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    for name in a.attrs:
+        if name.startswith(("warmup_", "stop_", "wz_over")) or name in (
+                "steps", "samples", "production_start_strain", "end_strain"):
+            assert a.attrs[name] == b.attrs[name], name
+
+
 def test_stopped_and_resumed_run_ends_as_the_uninterrupted_one(auto_run, tmp_path):
     start = _start()
     out = tmp_path / "split.nc"
@@ -112,14 +126,39 @@ def test_stopped_and_resumed_run_ends_as_the_uninterrupted_one(auto_run, tmp_pat
         assert part.status == "stopped", stop
     last = run.execute(SCENE, AUTO, out, initial_state=start)
     assert last.status == "complete"
-    a, b = output.read_run(auto_run.out), output.read_run(out)
-    assert b.attrs["resumes"] == 3
-    for name in a.variables:
-        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
-    for name in a.attrs:
-        if name.startswith(("warmup_", "stop_", "wz_over")) or name in (
-                "steps", "samples", "production_start_strain", "end_strain"):
-            assert a.attrs[name] == b.attrs[name], name
+    assert output.read_run(out).attrs["resumes"] == 3
+    assert_same_run(auto_run.out, out)
+
+
+def test_segments_carry_the_rules_and_pass_a_finished_run_on(auto_run, tmp_path):
+    """Segments of an accuracy-decided run cut its longest schedule into
+    fractions (``--stop-at-fraction k/K``); the segment in which the rules
+    end the run writes the finished state, the segments after it and the
+    last job pass it on, and the run file is the uninterrupted run's."""
+    total = run.Schedule.of(SCENE, AUTO).total_steps
+    segments = 6
+    ends = [total * k // segments for k in range(1, segments)]
+    steps = auto_run.attrs["steps"]
+    # the run ends in the second segment or later, before the last one
+    assert ends[0] < steps < ends[-1], (ends, steps)
+    start = _start()
+    previous = None
+    for k, end in enumerate(ends, start=1):
+        out = tmp_path / f"run.segment~{k}-of-{segments}.npz"
+        part = run.execute(SCENE, AUTO, out, initial_state=start, resume_from=previous,
+                           segment_end=end)
+        assert part.status == "segment" and out.exists(), k
+        assert not run.default_checkpoint_path(out).exists()
+        step = ckpt.load(out)[2]["run_step"]
+        assert step == min(end, steps), (k, step)
+        if end >= steps:
+            assert "accuracy rules ended it" in part.reason
+        previous = out
+    final = run.execute(SCENE, AUTO, tmp_path / "run.nc", initial_state=start,
+                        resume_from=previous)
+    assert final.status == "complete"
+    assert output.read_run(final.out).attrs["resumes"] == segments - 1
+    assert_same_run(auto_run.out, final.out)
 
 
 def test_run_stops_at_max_strain_when_targets_are_out_of_reach(tmp_path, capsys):
@@ -198,7 +237,6 @@ def test_fixed_warmup_with_targets_samples_the_fixed_grid(tmp_path):
      "warmup_min_strain = 5"),
     (["--warmup", "sometimes"], "invalid choice"),
     (["--warmup", "auto", "--check-every", "0"], "check_interval = 0"),
-    (["--warmup", "auto", "--stop-at-fraction", "1/2"], "segments"),
 ])
 def test_bad_accuracy_options_give_one_line_errors(args, message, capsys, tmp_path):
     try:

@@ -4,6 +4,7 @@ code (docs/cluster.md):
 - a run longer than slurm_max_runtime is split into segments, one job each,
   through Snakemake's generic cluster executor with a fake submit command;
   the run file at the end is bit for bit that of the same run in one job;
+  so is that of a run whose accuracy rules end it inside a segment;
 - editing analysis/ schedules fig 4's datasets and figure again, editing the
   engine its runs (in a copy of the repository, with every output of fig 4
   marked up to date by ``snakemake --touch``).
@@ -133,6 +134,61 @@ def test_a_run_in_three_segments_through_a_cluster_equals_one_job(tmp_path):
     assert touched.returncode == 0, touched.stderr[-3000:]
     again = snakemake(RUN, "-n", "--configfile", str(config), *limit, cwd=cluster)
     assert "Nothing to be done" in again.stdout, again.stdout[-3000:]
+
+
+#: An accuracy-decided run of the same scene: targets checked every 0.2 of
+#: strain, at most 12 (1210 steps with the warm-up); the model says this
+#: longest run takes 8000 s, so with the 60-minute limit it is cut into 4
+#: segments (1.5 x 8000 s = 200 min; 51 min a segment).
+ACCURACY = {"check_every": 0.2, "production": {"N": {
+    "targets": {"p": "10%"}, "min_strain": 0.2, "max_strain": 12.0}}}
+LONGEST_STEPS = 1210
+
+
+def test_an_accuracy_run_in_segments_passes_its_end_on(tmp_path):
+    """Segments carry the accuracy rules: they cut the longest run the rules
+    allow, the rules end the run inside one of them, the segments after it
+    only pass its state on, and the run file is that of the same run in one
+    job."""
+    config_path = segment_config(tmp_path)
+    config = yaml.safe_load(config_path.read_text())
+    config["scales"][SCALE]["accuracy"] = ACCURACY
+    Path(config["engine_speed"]).write_text(yaml.safe_dump({"speeds": [
+        {"alpha": alpha, "integrator": integrator,
+         "particle_steps_per_second": LONGEST_STEPS * 64 / 8000}
+        for alpha in (1.0, 1.02) for integrator in ("heun", "verlet")]}))
+    config_path.write_text(yaml.safe_dump(config))
+    split_dir, whole_dir = tmp_path / "split", tmp_path / "whole"
+    split_dir.mkdir()
+    whole_dir.mkdir()
+
+    split = snakemake(RUN, "--configfile", str(config_path), "--cores", "1", "-p",
+                      cwd=split_dir)
+    log = split.stdout + split.stderr
+    assert split.returncode == 0, log[-8000:]
+    assert job_counts(log) == {"run_segment": 3, "run": 1, "total": 4}
+    commands = [line for line in log.splitlines() if "-m engine run" in line]
+    assert all("--target p=10%" in c and "--max-strain 12" in c for c in commands)
+    assert [f"--stop-at-fraction {k}/4" in c for k, c in zip((1, 2, 3), commands)] \
+        == [True] * 3
+
+    whole = snakemake(RUN, "--configfile", str(config_path), "--config",
+                      "slurm_max_runtime=100000", "--cores", "1", cwd=whole_dir)
+    assert whole.returncode == 0, (whole.stdout + whole.stderr)[-8000:]
+    a, b = output.read_run(whole_dir / RUN), output.read_run(split_dir / RUN)
+    assert a.attrs["stop_reason"] == b.attrs["stop_reason"] == "targets reached"
+    assert a.attrs["resumes"] == 0 and b.attrs["resumes"] == 3
+    # the rules ended the run in segment 2 or 3: the later jobs passed it on
+    ends = [LONGEST_STEPS * k // 4 for k in (1, 2, 3)]
+    assert ends[0] < a.attrs["steps"] <= ends[-1], (ends, a.attrs["steps"])
+    segment_logs = sorted((split_dir / "results" / SCALE / "logs").rglob(
+        "N~64.segment~*-of-4.log"))
+    assert len(segment_logs) == 3
+    assert "its accuracy rules ended it" in segment_logs[-1].read_text()
+    assert a.attrs["steps"] == b.attrs["steps"] < LONGEST_STEPS
+    assert set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 
 def copy_repository(destination):

@@ -3,8 +3,9 @@
 # N_large (fig 11c) target errors between strain bounds, and may end the
 # warm-up at the steady state (--warmup auto). What each run is expected to
 # need, from the measured error per strain (workflow/error_per_strain.yaml),
-# is what the estimate counts and what a cluster job asks for:
-# planned_strains below is the one place that decides it.
+# is what the estimate counts (planned_strains, the one place that decides
+# it); the most the rules let it take is what a cluster job asks for and
+# what its segments cut (longest_strains).
 
 import os
 
@@ -88,10 +89,7 @@ def planned_strains(wildcards):
     Fixed: the warm-up of run_warmup and production_strain. With the
     scale's accuracy block, the expected ones: an auto warm-up is expected to
     discard its maximum (docs/stopping.md: no measured run was found steady
-    sooner), a production with targets ErrorModel.expected_strain. A run
-    those strains would split into segments stays fixed: the engine cannot
-    cut a run whose length it decides into planned segments
-    (--stop-at-fraction needs fixed strains)."""
+    sooner), a production with targets ErrorModel.expected_strain."""
     warmup, strain = run_warmup(wildcards), S["production_strain"]
     spec = production_spec(wildcards)
     auto = bool(ACCURACY.get("warmup"))
@@ -103,9 +101,21 @@ def planned_strains(wildcards):
         strain = ERRORS.expected_strain(
             _targets(spec), int(wildcards.N), float(wildcards.gammadot), spec["min_strain"],
             spec["max_strain"], ACCURACY.get("check_every", 0.1))
-    if segments_for(strain_seconds(wildcards, warmup, strain)) > 1:
-        return run_warmup(wildcards), S["production_strain"], False
     return warmup, strain, True
+
+
+def longest_strains(wildcards):
+    """The most a grid run may discard and produce: ``(warmup, production)``.
+    Fixed strains are their planned ones; with accuracy rules, the bounds the
+    rules stop within (an auto warm-up's maximum, max_strain). The engine
+    cuts this longest run into segments (--stop-at-fraction), so the segment
+    count and a job's runtime come from it (cluster.smk); a run that its
+    rules end sooner leaves the later segments only its state to pass on."""
+    warmup, strain, by_accuracy = planned_strains(wildcards)
+    spec = production_spec(wildcards)
+    if by_accuracy and spec is not None:
+        strain = spec["max_strain"]
+    return warmup, strain
 
 
 def accuracy_options(wildcards):
@@ -165,6 +175,7 @@ def accuracy_assumptions():
             f"checks; " + "; ".join(parts))
     lines.append(f"errors per strain from {ERROR_PER_STRAIN_FILE} ({source.get('run_files')} "
                  f"run files; {source.get('command', '?').split(' --out')[0]})")
-    lines.append("a run those strains would split into segments keeps the fixed strains "
-                 "(the engine cannot segment an accuracy-decided run)")
+    lines.append("CPU time counts the expected strains; a cluster job asks for the "
+                 "longest run the rules allow (warm-up maximum + max_strain), split "
+                 "into segments where that exceeds slurm_max_runtime")
     return lines

@@ -29,11 +29,11 @@ def strain_seconds(wildcards, warmup, strain):
         S["integrator"], warmup, strain)
 
 
-def run_seconds(wildcards):
-    """Expected CPU seconds of one run of the grid at its planned strains
-    (accuracy.smk, planned_strains)."""
-    warmup, strain, _ = planned_strains(wildcards)
-    return strain_seconds(wildcards, warmup, strain)
+def longest_run_seconds(wildcards):
+    """CPU seconds of one run of the grid at the longest strains it may take
+    (accuracy.smk, longest_strains: the planned ones where they are fixed):
+    what its jobs ask for and what its segments cut."""
+    return strain_seconds(wildcards, *longest_strains(wildcards))
 
 
 def segments_for(seconds):
@@ -47,7 +47,7 @@ def segments_for(seconds):
 
 
 def segment_count(wildcards):
-    return segments_for(run_seconds(wildcards))
+    return segments_for(longest_run_seconds(wildcards))
 
 
 def run_mem_mb(wildcards):
@@ -71,7 +71,7 @@ def job_minutes(seconds):
 
 def expected_minutes(wildcards):
     """Runtime to ask for one job of a run (the run, or one of its segments)."""
-    return job_minutes(run_seconds(wildcards) / segment_count(wildcards))
+    return job_minutes(longest_run_seconds(wildcards) / segment_count(wildcards))
 
 
 #: Runs expected to take at most this many minutes share one cluster
