@@ -62,7 +62,7 @@ scales:
 
   # The default: every figure from real data at reduced N, on a shear-rate
   # ladder from the study's top rate 1e-4 up to 1e-2 (docs/scales.md says
-  # what it can and cannot show). About 15 minutes on 2 cores.
+  # what it can and cannot show). About 25 minutes on 2 cores.
   quick:
     N: 256
     N_large: 512
