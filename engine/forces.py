@@ -203,13 +203,15 @@ SCREEN_MIN_ALPHA = 1.75
 
 
 @kernel(inline="always")
-def screen_pairs(start, end, pairs, config, bodies, params, scratch, spheroid):
+def screen_pairs(start, end, block_end, pairs, config, bodies, params, scratch, spheroid):
     """List in ``scratch.candidates[lo:]``, in increasing order, the pairs of
     the rows of particles ``start .. end - 1`` (pairs ``lo = row_start[start]
-    .. row_start[end] - 1``) a block pass must visit: its own pairs (partner
-    below ``end``) that may touch (``pair_separation``), and the crossing
-    ones (partner at or above ``end``) that ``scratch.touching`` marks. Returns
-    the end of the list.
+    .. row_start[end] - 1``) a pass must visit: its own pairs (partner below
+    ``block_end``) that may touch (``pair_separation``), and the crossing
+    ones (partner at or above ``block_end``) that ``scratch.touching``
+    marks. Returns the end of the list. A block pass screens its rows with
+    ``block_end = end``; a chunk of the pipelined step (``chunk_forces``),
+    whose pairs are all its own, with ``block_end = N``.
 
     Why a separate loop: whether a pair may touch is a coin toss for slender
     particles (about a quarter of the listed pairs out of reach, a third
@@ -231,7 +233,7 @@ def screen_pairs(start, end, pairs, config, bodies, params, scratch, spheroid):
     hi = pairs.row_start[end]
     count = lo
     for k in range(lo, hi):
-        own = partner[k] < end
+        own = partner[k] < block_end
         near = pair_separation(k, first, partner, pos, axis, semi_major, semi_minor,
                                box_length, offset, spheroid)[4]
         keep = (own & near) | ((not own) & touching[k])
@@ -380,8 +382,8 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
     screened = spheroid and candidates.shape[0] > 0
     visit_end = pairs.row_start[end]
     if screened:
-        visit_end = screen_pairs(start, end, pairs, config, bodies, params, scratch,
-                                 spheroid)
+        visit_end = screen_pairs(start, end, end, pairs, config, bodies, params,
+                                 scratch, spheroid)
     for m in range(pairs.row_start[start], visit_end):
         k = candidates[m] if screened else m
         i = first[k]
@@ -414,6 +416,68 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
             torque[j, 1] += tjy
             torque[j, 2] += tjz
     return iterations_total
+
+
+@kernel(noinline=True)
+def chunk_forces(chunk, pairs, config, bodies, params, scratch, spheroid, capped):
+    """The rows of chunk ``chunk`` of ``scratch.bounds`` in the pipelined step
+    (``engine.integrate``: one block for all particles, so no pair crosses):
+    every pair evaluated in place, in increasing order, and added to the
+    totals of both members, which the step has set to zero beforehand
+    (``zero_totals``). Returns the solver iterations.
+
+    The loop is ``block_forces``'s without the crossing pairs, written out
+    again on purpose: the shared forms tried (one inline pass for both with
+    the block end as an argument, or the additions in an inline helper) made
+    numba's code for this loop 1.5-2x slower (docs/performance.md, "Large
+    N")."""
+    first, partner, candidates = pairs.first, pairs.partner, scratch.candidates
+    force, torque = config.force, config.torque
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
+    start = scratch.bounds[chunk]
+    end = scratch.bounds[chunk + 1]
+    shear_velocity = params.gammadot * params.box_length
+    iterations_total = 0
+    screened = spheroid and candidates.shape[0] > 0
+    visit_end = pairs.row_start[end]
+    if screened:
+        visit_end = screen_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
+                                 scratch, spheroid)
+    for m in range(pairs.row_start[start], visit_end):
+        k = candidates[m] if screened else m
+        i = first[k]
+        j = partner[k]
+        geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                pair_lam, params, offset, spheroid)
+        iterations_total += geometry[11]
+        if geometry[0] < 1.0:
+            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                i, j, geometry, vel, omega, shear_velocity, params, capped)
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= fz
+            torque[i, 0] += tix
+            torque[i, 1] += tiy
+            torque[i, 2] += tiz
+            torque[j, 0] += tjx
+            torque[j, 1] += tjy
+            torque[j, 2] += tjz
+    return iterations_total
+
+
+@kernel(inline="always")
+def zero_totals(chunk, bounds, force, torque):
+    """``force`` and ``torque`` of the particles of chunk ``chunk`` of
+    ``bounds`` set to zero."""
+    for p in range(bounds[chunk], bounds[chunk + 1]):
+        for d in range(3):
+            force[p, d] = 0.0
+            torque[p, d] = 0.0
 
 
 @kernel(parallel=True)

@@ -31,6 +31,14 @@ largest non-affine displacement), so a Heun step costs two parallel loops, or
 four when several threads also need the pairs that cross blocks, instead of
 six to eight with one loop per stage. Verlet's step costs two or three.
 
+A large system on one thread instead runs the pipelined step
+(``scratch.lag >= 0``): the particles are cut into chunks of consecutive
+numbers, and the two halves of a step advance through them together, the
+second ``lag`` chunks behind the first, so that each chunk's data are still
+in cache when the second half comes to them (docs/performance.md, "Large
+N"). It adds every pair term in the same order as the block pass, so both
+give the same bits.
+
 Tests: ``tests/test_dynamics.py`` (energy conservation and its ``dt^2``
 scaling, momentum and angular momentum conservation, symmetric top, one step
 equal to the scheme written out in numpy).
@@ -40,7 +48,8 @@ import numpy as np
 from numba import literally
 
 from .box import advance_offset
-from .forces import block_forces, cross_block_pair_forces, sum_pair_forces
+from .forces import (block_forces, chunk_forces, cross_block_pair_forces, sum_pair_forces,
+                     zero_totals)
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .records import Configuration
@@ -381,6 +390,81 @@ def _forces_then_kick(pairs, now, predicted, bodies, params, scratch, spheroid,
     return iterations
 
 
+# -- The pipelined step: one thread, chunk by chunk -------------------------------
+#
+# A pass over the rows of chunk ``c`` adds the terms of its pairs to both
+# members, and the partners of the rows of ``c`` lie in chunks ``c .. c +
+# lag`` (``lag`` is measured from the pair list: ``System``). So once the
+# first pass has done the rows of chunk ``c``, the totals of ``c`` are final
+# (every pair touching ``c`` has a first member in a chunk ``<= c``) and ``c``
+# can move on; and the second pass over the rows of ``c`` can run as soon as
+# chunks ``c .. c + lag`` have moved, i.e. right after the first pass over
+# chunk ``c + lag``. The totals of a chunk are set to zero just before the
+# first row that reaches it: chunk ``c + lag`` before the rows of ``c``. Both
+# passes visit the pairs in increasing order, as the serial block pass does,
+# so every total is summed in the same order: the same bits as the block step
+# (tests/test_dynamics.py). The corrector may overwrite the state of chunk
+# ``c`` at once: the first pass reads only partners above the current row,
+# which are all ahead of ``c``.
+
+
+@kernel
+def _pipelined_heun_step(pairs, now, predicted, bodies, params, scratch, spheroid,
+                         capped):
+    """One Heun step over the chunks ``scratch.bounds``: the forces at the
+    start and the predictor of chunk ``s``, then the forces at the predicted
+    state and the corrector of chunk ``s - lag``. Returns solver
+    iterations."""
+    force, torque = now.force, now.torque
+    force_p, torque_p = predicted.force, predicted.torque
+    bounds, lag = scratch.bounds, scratch.lag
+    chunks = bounds.shape[0] - 1
+    iterations = 0
+    for chunk in range(min(lag, chunks)):
+        zero_totals(chunk, bounds, force, torque)
+    for stage in range(chunks + lag):
+        if stage < chunks:
+            if stage + lag < chunks:
+                zero_totals(stage + lag, bounds, force, torque)
+            iterations += chunk_forces(stage, pairs, now, bodies, params, scratch,
+                                       spheroid, capped)
+            heun_predict(stage, now, predicted, bodies, params, scratch, spheroid)
+            # the second pass reaches chunk ``stage`` first from chunk stage - lag
+            zero_totals(stage, bounds, force_p, torque_p)
+        behind = stage - lag
+        if behind >= 0:
+            iterations += chunk_forces(behind, pairs, predicted, bodies, params, scratch,
+                                       spheroid, capped)
+            heun_correct(behind, now, predicted, bodies, params, scratch, pairs.build_pos,
+                         spheroid)
+    return iterations
+
+
+@kernel
+def _pipelined_verlet_step(pairs, now, predicted, bodies, params, scratch, spheroid,
+                           capped):
+    """One velocity Verlet step over the chunks ``scratch.bounds``: the
+    drift of chunk ``s``, then the forces at the new positions and the
+    second half kick of chunk ``s - lag``. ``predicted`` shares the force
+    arrays of ``now``, which hold the forces of the last step until the
+    drift of each chunk has used them. Returns solver iterations."""
+    force, torque = now.force, now.torque
+    bounds, lag = scratch.bounds, scratch.lag
+    chunks = bounds.shape[0] - 1
+    iterations = 0
+    for stage in range(chunks + lag):
+        if stage < chunks:
+            verlet_first_half(stage, now, predicted, bodies, params, scratch,
+                              pairs.build_pos, spheroid)
+            zero_totals(stage, bounds, force, torque)
+        behind = stage - lag
+        if behind >= 0:
+            iterations += chunk_forces(behind, pairs, predicted, bodies, params, scratch,
+                                       spheroid, capped)
+            verlet_second_half(behind, now, bodies, params, scratch, spheroid)
+    return iterations
+
+
 @kernel
 def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, heun):
     """Advance ``now`` (a ``records.Configuration``) up to ``max_steps``
@@ -392,6 +476,9 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     ``scratch.bounds`` with the ``crossing`` pairs between them
     (``forces.block_plan``; one block per thread); the step's second
     configuration lives in ``scratch`` (``records.Scratch``).
+
+    With ``scratch.lag >= 0`` each step is the pipelined step over the chunks
+    ``scratch.bounds`` instead (one thread; see above).
 
     Returns ``(steps_done, offset, strain_since_build, rebuild_needed,
     solver_iterations)``.
@@ -410,6 +497,7 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     if spheroid:
         symmetry_axes(quat, axis)  # later kept up to date by the step
     crossed = scratch.crossing.shape[0] > 0
+    pipelined = scratch.lag >= 0
     box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
     for step in range(max_steps):
         offset_next = advance_offset(offset, gammadot, box_length, dt)
@@ -420,6 +508,18 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
             second = Configuration(scratch.pos_p, scratch.vel_p, scratch.omega_p,
                                    scratch.quat_p, scratch.axis_p, scratch.force_p,
                                    scratch.torque_p, offset_next, strain_next)
+        else:
+            # The forces at the end of the step: new positions, predicted
+            # velocities, into the arrays the next step starts from.
+            second = Configuration(pos, scratch.vel_p, scratch.omega_p, quat, axis,
+                                   force, torque, offset_next, strain_next)
+        if pipelined and heun:
+            iterations += _pipelined_heun_step(pairs, start, second, bodies, params,
+                                               scratch, spheroid, capped)
+        elif pipelined:
+            iterations += _pipelined_verlet_step(pairs, start, second, bodies, params,
+                                                 scratch, spheroid, capped)
+        elif heun:
             if crossed:
                 iterations += cross_block_pair_forces(pairs, start, bodies, params,
                                                       scratch, spheroid, capped)
@@ -431,10 +531,6 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
             iterations += _forces_then_correct(pairs, start, second, bodies, params,
                                                scratch, spheroid, capped)
         else:
-            # The forces at the end of the step: new positions, predicted
-            # velocities, into the arrays the next step starts from.
-            second = Configuration(pos, scratch.vel_p, scratch.omega_p, quat, axis,
-                                   force, torque, offset_next, strain_next)
             _verlet_drift(pairs, start, second, bodies, params, scratch, spheroid)
             if crossed:
                 iterations += cross_block_pair_forces(pairs, second, bodies, params,

@@ -244,13 +244,14 @@ def needs_rebuild(max_displacement, strain_since_build, largest_reach, skin, mar
 # along space (``prepare.random_state``); a long run scrambles that numbering
 # by non-affine motion, so ``System`` numbers the particles anew at neighbour
 # rebuilds from ``system.RENUMBER_MIN_N`` particles on (``species_order``,
-# ``renumber_pairs``; tests/test_neighbours.py).
+# ``renumber_pairs``; tests/test_neighbours.py), in the folded order that the
+# pipelined step of ``engine.integrate`` needs.
 
 #: Thickness (in d_s) of the y and z slabs of ``spatial_order``.
 ORDER_SLAB = 2.0
 
 
-def spatial_order(pos, box_length):
+def spatial_order(pos, box_length, folded=False):
     """Indices that order positions by slab in ``y`` (the gradient
     direction), then by slab in ``z``, then by ``x``; ``pos`` wrapped into
     the box.
@@ -261,11 +262,33 @@ def spatial_order(pos, box_length):
     leave their ``y`` slab only by slow non-affine motion; and the threads'
     blocks of consecutive numbers (``forces.block_plan``) are then slabs in
     ``y`` with few pairs between them.
+
+    With ``folded`` the slabs are taken in the order ``0, S-1, 1, S-2, ...``
+    (``fold_slabs``), in ``y`` and within each ``y`` slab in ``z``: slabs
+    that touch across a periodic boundary then get nearby numbers too, and
+    every listed pair joins numbers at most about two ``y`` slabs apart,
+    where the plain order puts the pairs across the ``y`` boundary ``N``
+    numbers apart. The pipelined step needs that (``engine.integrate``).
     """
     slabs = max(1, int(box_length / ORDER_SLAB))
     width = box_length / slabs
-    return np.lexsort((pos[:, 0], np.floor(pos[:, 2] / width),
-                       np.floor(pos[:, 1] / width)))
+    slab_y = np.floor(pos[:, 1] / width)
+    slab_z = np.floor(pos[:, 2] / width)
+    if folded:
+        slab_y = fold_slabs(slab_y, slabs)
+        slab_z = fold_slabs(slab_z, slabs)
+    return np.lexsort((pos[:, 0], slab_z, slab_y))
+
+
+def fold_slabs(slab, slabs):
+    """Rank of each slab index (``0 .. slabs - 1``; a coordinate at the
+    box edge may give ``slabs``, taken as the last) in the folded order
+    ``0, slabs - 1, 1, slabs - 2, ...``: slab ``s`` comes ``2 s``-th in the
+    first half and ``2 (slabs - 1 - s) + 1``-th in the second, so that
+    neighbouring slabs, the first and the last included, are at most two
+    places apart."""
+    slab = np.clip(slab, 0, slabs - 1)
+    return np.where(slab < (slabs + 1) // 2, 2 * slab, 2 * (slabs - 1 - slab) + 1)
 
 
 def species_order(pos, box_length):
@@ -273,13 +296,13 @@ def species_order(pos, box_length):
 
     Returns ``order`` (int64, ``(N,)``): new particle ``m`` is old particle
     ``order[m]``. The even (small) and the odd (big) particles are each
-    taken in ``spatial_order`` and interleaved, so that even numbers stay
+    taken in the folded ``spatial_order`` and interleaved, so that even numbers stay
     small particles and odd ones big (``Particles``): the per-particle
     constants do not move. Neighbours end up within a few tens of numbers of
     each other plus the drift between the two species' counts along the
     order (``O(sqrt N)``).
     """
-    by_space = spatial_order(pos, box_length)
+    by_space = spatial_order(pos, box_length, folded=True)
     order = np.empty(pos.shape[0], dtype=np.int64)
     order[0::2] = by_space[by_space % 2 == 0]
     order[1::2] = by_space[by_space % 2 == 1]

@@ -65,7 +65,10 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 
 #: All scratch of a step, named. The force pass (``engine.forces``): the
 #: particles cut into blocks ``bounds[b] .. bounds[b+1] - 1`` (one per
-#: thread, int64 ``(blocks + 1,)``), the ``crossing`` pairs between blocks
+#: thread, int64 ``(blocks + 1,)``), or, when ``lag >= 0``, into the chunks
+#: of the pipelined step (one thread: ``engine.integrate``, whose second pass
+#: over chunk ``c`` follows its first pass over chunk ``c + lag``; ``lag`` is
+#: -1 for blocks), the ``crossing`` pairs between blocks
 #: (int64, ascending), ``touching`` (bool ``(P,)``: the crossing pair is in
 #: contact), ``candidates`` (int64 ``(P,)``, or empty for no screening:
 #: ``forces.screen_pairs``), the stored terms of the crossing pairs, each
@@ -80,19 +83,20 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: ``dw~/dt`` at the start, ``quat_rate`` (``(N, 4)``) ``dq/dt`` at the start
 #: (Heun), ``spin_end`` the Euler prediction of ``w~`` at the end of the step.
 Scratch = namedtuple(
-    "Scratch", "bounds crossing touching candidates pair_force pair_torque_i "
+    "Scratch", "bounds lag crossing touching candidates pair_force pair_torque_i "
                "pair_torque_j block_displacement pos_p vel_p omega_p quat_p axis_p "
                "force_p torque_p spin spin_rate quat_rate spin_end")
 
 
 def new_scratch(n, pair_count, bounds, crossing, screened, spheroid):
     """Zeroed ``Scratch`` for ``n`` particles and ``pair_count`` listed
-    pairs, the block plan ``(bounds, crossing)`` (``forces.block_plan``),
+    pairs, the block plan ``(bounds, crossing)`` (``forces.block_plan``;
+    ``lag = -1``),
     ``candidates`` only when ``screened``, body rates only for a
     ``spheroid`` scene."""
     bodies = n if spheroid else 0
     return Scratch(
-        bounds=bounds, crossing=crossing,
+        bounds=bounds, lag=-1, crossing=crossing,
         touching=np.zeros(pair_count, dtype=np.bool_),
         candidates=np.zeros(pair_count if screened else 0, dtype=np.int64),
         pair_force=np.zeros((pair_count, 3)), pair_torque_i=np.zeros((pair_count, 3)),

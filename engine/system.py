@@ -35,6 +35,14 @@ REBUILD_MARGIN_FRACTION = 0.1
 #: (docs/performance.md, "Numbering anew at rebuilds").
 RENUMBER_MIN_N = 4096
 
+#: Particles from which a step on one thread is pipelined over chunks of
+#: ``PIPELINE_CHUNK`` consecutive numbers (``integrate``, "The pipelined
+#: step"); it pays once a step's data no longer fit in a core's cache, and
+#: needs the folded numbering that renumbering brings (docs/performance.md,
+#: "Large N").
+PIPELINE_MIN_N = RENUMBER_MIN_N
+PIPELINE_CHUNK = 512
+
 #: Largest non-affine displacement per step, as a fraction of the smallest
 #: semi-axis, before a run is stopped as unstable (see ``_check_stable``).
 MAX_STEP_FRACTION = 0.25
@@ -115,6 +123,8 @@ class System:
         #: along space (``renumber``), and how often that has happened.
         self.renumbers = n >= RENUMBER_MIN_N
         self.renumberings = 0
+        #: Whether a step on one thread runs pipelined (``_step_scratch``).
+        self.pipelines = n >= PIPELINE_MIN_N
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -178,7 +188,7 @@ class System:
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 specialise.call(
                     integrate.advance, remaining, self._configuration(), self._pairs(),
-                    self._bodies, self._params, self._thread_scratch(), variant.spheroid,
+                    self._bodies, self._params, self._step_scratch(), variant.spheroid,
                     variant.capped, variant.heun)
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if variant.heun else 1)
@@ -286,6 +296,29 @@ class System:
             scratch = self._scratch._replace(bounds=bounds, crossing=crossing,
                                              block_displacement=np.zeros(blocks))
             self._block_scratch[blocks] = scratch
+        return scratch
+
+    def _step_scratch(self):
+        """The ``records.Scratch`` of ``integrate.advance``: on one thread
+        from ``PIPELINE_MIN_N`` particles on, the plan of the pipelined step
+        (chunks of ``PIPELINE_CHUNK`` numbers, ``lag`` the most chunks by
+        which a listed pair's second member lies ahead of its first), else
+        the block plan of ``_thread_scratch``. Made once per neighbour
+        list."""
+        if not self.pipelines or numba.get_num_threads() > 1:
+            return self._thread_scratch()
+        scratch = self._block_scratch.get("pipelined")
+        if scratch is None:
+            n = self.scene.N
+            bounds = np.append(np.arange(0, n, PIPELINE_CHUNK), n).astype(np.int64)
+            lag = 0
+            if self.partner.shape[0] > 0:
+                lag = int((self.partner // PIPELINE_CHUNK
+                           - self._first // PIPELINE_CHUNK).max())
+            scratch = self._scratch._replace(
+                bounds=bounds, lag=lag, crossing=np.zeros(0, dtype=np.int64),
+                block_displacement=np.zeros(bounds.shape[0] - 1))
+            self._block_scratch["pipelined"] = scratch
         return scratch
 
     def evaluate_forces(self):

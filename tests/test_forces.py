@@ -506,8 +506,9 @@ def test_screen_keeps_every_pair_in_contact():
     touching = rng.random(first.shape[0]) < 0.5
     scratch = system._scratch._replace(touching=touching,
                                        candidates=np.zeros(first.shape[0], dtype=np.int64))
-    count = screen_pairs(0, end, system._pairs(), system._configuration()._replace(axis=axis),
-                         system._bodies, system._params, scratch, True)
+    count = screen_pairs(0, end, end, system._pairs(),
+                         system._configuration()._replace(axis=axis), system._bodies,
+                         system._params, scratch, True)
     kept = scratch.candidates[:count]
     assert np.all(np.diff(kept) > 0)
     in_contact, in_reach = [], []

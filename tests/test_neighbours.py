@@ -162,17 +162,20 @@ def test_no_contact_missed_during_sheared_run(alpha, integrator):
 # -- Numbering along space (neighbours.species_order, renumber_pairs) ----------
 
 def test_species_order_keeps_every_parity_and_follows_space():
-    from engine.neighbours import ORDER_SLAB, species_order
+    from engine.neighbours import ORDER_SLAB, fold_slabs, species_order
     box = Scene(N=300, alpha=1.0, phi=0.5).box_length
     n = 301  # odd: one more small particle than big ones
     pos = np.random.default_rng(3).uniform(0.0, box, size=(n, 3))
     order = species_order(pos, box)
     assert np.array_equal(np.sort(order), np.arange(n))
     assert np.all(order[0::2] % 2 == 0) and np.all(order[1::2] % 2 == 1)
-    width = box / max(1, int(box / ORDER_SLAB))
+    slabs = max(1, int(box / ORDER_SLAB))
+    width = box / slabs
     for parity in (0, 1):
         p = pos[order[parity::2]]
-        key = np.stack([np.floor(p[:, 1] / width), np.floor(p[:, 2] / width), p[:, 0]], 1)
+        # the slabs in the folded order (neighbours.spatial_order)
+        key = np.stack([fold_slabs(np.floor(p[:, 1] / width), slabs),
+                        fold_slabs(np.floor(p[:, 2] / width), slabs), p[:, 0]], 1)
         steps = np.diff(key, axis=0)
         # lexicographically non-decreasing: the first nonzero difference is > 0
         nonzero = steps != 0
