@@ -403,7 +403,7 @@ def _forces_then_kick(pairs, now, predicted, bodies, params, scratch, spheroid,
 # first row that reaches it: chunk ``c + lag`` before the rows of ``c``. Both
 # passes visit the pairs in increasing order, as the serial block pass does,
 # so every total is summed in the same order: the same bits as the block step
-# (tests/test_dynamics.py). The corrector may overwrite the state of chunk
+# (tests/test_pipelined_step.py). The corrector may overwrite the state of chunk
 # ``c`` at once: the first pass reads only partners above the current row,
 # which are all ahead of ``c``.
 
