@@ -3,9 +3,10 @@
 Public API: ``Scene`` (what to simulate) and ``System`` (the state and the
 time stepping); ``python -m engine --help`` for the command line.
 """
-from .cache import invalidate_stale_kernels
+from . import cache
 
-invalidate_stale_kernels()
+cache.install()
+cache.invalidate_stale_kernels()
 
 from .scene import Scene, SceneError  # noqa: E402 - after the cache check
 from .system import System  # noqa: E402

@@ -21,7 +21,7 @@ one, never a partial file.
 ``load`` refuses, with a one-line ``CheckpointError`` that names the file and
 says why, a file that is unreadable, truncated or corrupt (zip CRC or array
 checksum), of another format version, written by another code version (the
-SHA-256 of the source files of ``engine`` and ``timeseries`` differs), or of
+digest of the code of ``engine`` and ``timeseries``, ``engine.sources``, differs), or of
 another scene (naming the first parameter that differs), run specification or
 initial state. Every message ends with the hint to start over with
 ``--restart``.
@@ -36,12 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .sources import results_digest
+
 #: Version of the checkpoint layout.
 FORMAT_VERSION = 1
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
-#: Source files whose content defines the code version of a checkpoint.
-_SOURCE_GLOBS = ("engine/*.py", "timeseries/*.py")
 RESTART_HINT = "use --restart to start over"
 
 
@@ -51,14 +51,10 @@ class CheckpointError(RuntimeError):
 
 @lru_cache(maxsize=1)
 def source_hash():
-    """SHA-256 of the Python sources of ``engine`` and ``timeseries`` (the
-    statistics of a run's summary, and its stopping rules)."""
-    digest = hashlib.sha256()
-    for pattern in _SOURCE_GLOBS:
-        for path in sorted(_PACKAGE_ROOT.glob(pattern)):
-            digest.update(path.relative_to(_PACKAGE_ROOT).as_posix().encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()
+    """The digest of the code a run's numbers come from
+    (``engine.sources.results_digest``: the engine's and ``timeseries``'
+    modules without comments and docstrings)."""
+    return results_digest()
 
 
 @lru_cache(maxsize=1)

@@ -144,7 +144,7 @@ GRAPH = import_graph(REPO)
 
 
 def test_the_project_packages_are_found():
-    assert {"engine", "analysis", "figures", "timeseries"} <= set(project_packages(REPO))
+    assert {"engine", "analysis", "figures", "timeseries", "plan"} <= set(project_packages(REPO))
     assert "engine.system" in GRAPH and "figures.spec" in GRAPH
 
 
@@ -156,6 +156,9 @@ def test_the_project_packages_are_found():
     # the neutral numpy-only statistics package that engine and analysis share
     pytest.param("timeseries", {"engine", "analysis", "figures", "numba", "snakemake"},
                  id="timeseries"),
+    # the run plan: plain Python, imported while Snakemake builds the DAG
+    pytest.param("plan", {"engine", "analysis", "figures", "numba", "snakemake", "matplotlib",
+                          "numpy", "scipy", "xarray"}, id="plan"),
 ])
 def test_dependencies_run_one_way(importer, forbidden):
     assert violations(GRAPH, importer, forbidden) == []
@@ -186,9 +189,9 @@ def smk_imports(text):
 
 def test_workflow_imports_only_cheap_project_modules():
     """The workflow imports, of the project, only analysis.cost,
-    analysis.accuracy and figures.spec (the engine's source hash reads
-    engine/checkpoint.py from its file); importing those loads neither numba,
-    matplotlib nor the engine."""
+    analysis.accuracy, figures.spec and plan.naming (the engine's code digest
+    reads engine/sources.py from its file); importing those loads neither
+    numba, matplotlib nor the engine."""
     files = [REPO / "Snakefile"] + sorted((REPO / "workflow" / "rules").glob("*.smk"))
     project = set(project_packages(REPO))
     used = {}
@@ -200,10 +203,11 @@ def test_workflow_imports_only_cheap_project_modules():
                              text, re.M):
             if m.group(1).split(".")[0] in project:
                 used.setdefault(f"{m.group(1)}.{m.group(2).strip()}", []).append(path.name)
-    cheap = {"analysis.cost", "analysis.accuracy", "figures.spec"}
+    cheap = {"analysis.cost", "analysis.accuracy", "figures.spec", "plan.naming"}
     assert {k for k in used if "." in k} == cheap, used
-    assert set(used) <= {"analysis", "figures"} | cheap, used
-    probe = ("import sys, analysis.cost, analysis.accuracy, figures.spec; print(sorted({m.split('.')[0] for m in "
+    assert set(used) <= {"analysis", "figures", "plan"} | cheap, used
+    probe = ("import sys, analysis.cost, analysis.accuracy, figures.spec, plan.naming; "
+             "print(sorted({m.split('.')[0] for m in "
              "sys.modules} & {'numba', 'matplotlib', 'engine', 'scipy'}))")
     out = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True,
                          text=True, check=True)

@@ -84,20 +84,3 @@ def test_timeseries_imports_neither_numba_nor_engine_nor_analysis():
             "       if m.split('.')[0] in ('numba', 'engine', 'analysis')]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
-
-
-def test_the_engine_source_hash_follows_the_timeseries_package(tmp_path, monkeypatch):
-    """A run's summary (and its stopping rules) come from timeseries/, so an
-    edit there changes the code version of runs and checkpoints (and reruns
-    the workflow's runs, whose param is this hash)."""
-    from engine import checkpoint
-    for relative in ("engine/run.py", "timeseries/errors.py", "analysis/fits.py"):
-        (tmp_path / relative).parent.mkdir(exist_ok=True)
-        (tmp_path / relative).write_text("x = 1\n")
-    monkeypatch.setattr(checkpoint, "_PACKAGE_ROOT", tmp_path)
-    source_hash = checkpoint.source_hash.__wrapped__  # bypass the cache
-    before = source_hash()
-    (tmp_path / "analysis/fits.py").write_text("x = 2\n")
-    assert source_hash() == before
-    (tmp_path / "timeseries/errors.py").write_text("x = 2\n")
-    assert source_hash() != before

@@ -120,21 +120,21 @@ def longest_strains(wildcards):
 
 def accuracy_options(wildcards):
     """The engine options of a run whose strains accuracy decides
-    (planned_strains), else ""."""
+    (planned_strains), else "" (numbers written exactly, plan.naming)."""
     if not planned_strains(wildcards)[2]:
         return ""
     options = []
     warmup = ACCURACY.get("warmup")
     if warmup:
-        options += ["--warmup auto", f"--warmup-min-strain {warmup['min_strain']:g}",
-                    f"--warmup-max-strain {auto_warmup_max(wildcards):g}",
+        options += ["--warmup auto", f"--warmup-min-strain {naming.general(warmup['min_strain'])}",
+                    f"--warmup-max-strain {naming.general(auto_warmup_max(wildcards))}",
                     f"--warmup-observables {','.join(warmup['observables'])}"]
     spec = production_spec(wildcards)
     if spec is not None:
         options += [f"--target {name}={value}" for name, value in spec["targets"].items()]
-        options += [f"--min-strain {spec['min_strain']:g}",
-                    f"--max-strain {spec['max_strain']:g}"]
-    options.append(f"--check-every {ACCURACY.get('check_every', 0.1):g}")
+        options += [f"--min-strain {naming.general(spec['min_strain'])}",
+                    f"--max-strain {naming.general(spec['max_strain'])}"]
+    options.append(f"--check-every {naming.general(ACCURACY.get('check_every', 0.1))}")
     return " ".join(options)
 
 

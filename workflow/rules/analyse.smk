@@ -21,10 +21,8 @@ rule aggregate_figure:
         "results/{scale}/datasets/{figure}-runs.nc",
     log:
         "results/{scale}/logs/aggregate-{figure}.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m analysis aggregate {output} {input.runs} > {log} 2>&1"
+        "$SHEARJAM_PYTHON -m analysis aggregate {output} {input.runs} > {log} 2>&1"
 
 
 rule aggregate_all:
@@ -37,10 +35,8 @@ rule aggregate_all:
         "results/{scale}/runs.nc",
     log:
         "results/{scale}/logs/aggregate.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m analysis aggregate {output} {input.runs} > {log} 2>&1"
+        "$SHEARJAM_PYTHON -m analysis aggregate {output} {input.runs} > {log} 2>&1"
 
 
 rule extrapolate_figure:
@@ -53,10 +49,8 @@ rule extrapolate_figure:
         "results/{scale}/datasets/{figure}-extrapolations.nc",
     log:
         "results/{scale}/logs/extrapolate-{figure}.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
+        "$SHEARJAM_PYTHON -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
 
 
 rule extrapolate_all:
@@ -69,10 +63,8 @@ rule extrapolate_all:
         "results/{scale}/extrapolations.nc",
     log:
         "results/{scale}/logs/extrapolate.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
+        "$SHEARJAM_PYTHON -m analysis extrapolate {input.runs} {output} > {log} 2>&1"
 
 
 checkpoint phi_J:
@@ -86,10 +78,9 @@ checkpoint phi_J:
     log:
         "results/{scale}/logs/phi_J-alpha~{alpha}.log",
     params:
-        python=PYTHON,
         configured=json.dumps({str(k): v for k, v in S["phi_J"].items()}),
     shell:
-        "{params.python} -m analysis phi-j --alpha {wildcards.alpha}"
+        "$SHEARJAM_PYTHON -m analysis phi-j --alpha {wildcards.alpha}"
         " --configured-json '{params.configured}' --out {output} {input.runs}"
         " > {log} 2>&1"
 
@@ -105,10 +96,8 @@ rule phi_J_all:
         "results/{scale}/phi_J.nc",
     log:
         "results/{scale}/logs/phi_J.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m analysis merge-phi-j {output} {input.phi_J} > {log} 2>&1"
+        "$SHEARJAM_PYTHON -m analysis merge-phi-j {output} {input.phi_J} > {log} 2>&1"
 
 
 # The `compare` target itself (no wildcards): the table of our results against
@@ -129,10 +118,9 @@ rule compare:
     log:
         f"results/{SCALE}/logs/compare.log",
     params:
-        python=PYTHON,
         scale=SCALE,
     shell:
-        "{params.python} -m analysis compare --runs {input.runs}"
+        "$SHEARJAM_PYTHON -m analysis compare --runs {input.runs}"
         " --extrapolations {input.extrapolations} --phi-j {input.phi_J}"
         " --study {input.study} --scale {params.scale} --csv {output.csv}"
         " --md {output.md} > {log} 2>&1"

@@ -99,6 +99,26 @@ def _check_rates():
 _check_rates()
 
 
+def _check_names():
+    """Every configured value that names a run has an exact name
+    (plan.naming): it is run as configured, or refused here."""
+    from plan import naming
+
+    named = [("alphas", naming.alpha_text, S["alphas"] + S.get("alphas_wz", [])),
+             ("phis", naming.phi_text, S["phis"] + S["phi_scan"] + list(S["phi_J"].values())),
+             ("gammadots", naming.rate_text, RATES),
+             ("mu_capped", naming.mu_text, [S["mu_capped"]])]
+    for key, text, values in named:
+        for value in values:
+            try:
+                text(value)
+            except naming.NamingError as error:
+                _config_error(f"scales.{SCALE}.{key}: {error}")
+
+
+_check_names()
+
+
 def _uses_conda():
     try:
         from snakemake.settings.types import DeploymentMethod
@@ -110,4 +130,12 @@ def _uses_conda():
 
 # Every step runs the project's code: with --use-conda the environment's
 # python, else the interpreter that runs Snakemake (which has it installed).
-PYTHON = "python" if _uses_conda() else sys.executable
+# The rules name it as $SHEARJAM_PYTHON, an environment variable of their
+# shell, not in their text or params: how Snakemake was started
+# (.venv/bin/snakemake or python -m snakemake) reruns nothing. A cluster job
+# sets it again, as it reads this file too.
+os.environ["SHEARJAM_PYTHON"] = "python" if _uses_conda() else sys.executable
+
+
+envvars:
+    "SHEARJAM_PYTHON",

@@ -36,7 +36,6 @@ rule cost_run:
         runtime=cost_expected_minutes,
         mem_mb=run_mem_mb,
     params:
-        python=PYTHON,
         init="",
         wall=wall_option,
         dt=lambda wc: wc.dt,
@@ -69,13 +68,12 @@ rule cost_table:
     log:
         "results/{scale}/logs/cost-table.log",
     params:
-        python=PYTHON,
         plan=lambda wc: json.dumps(cost_plan()),
         standard=S["production_strain"],
         current=json.dumps({"dt": S["dt"], "integrator": S["integrator"],
                             "contact_tolerance": S["contact_tolerance"]}),
     shell:
-        "{params.python} -m analysis cost-table --plan '{params.plan}'"
+        "$SHEARJAM_PYTHON -m analysis cost-table --plan '{params.plan}'"
         " --reference {input.reference} --standard-strain {params.standard}"
         " --current '{params.current}' --csv {output.csv} --summary {output.summary}"
         " > {log} 2>&1"
@@ -95,10 +93,8 @@ rule cost_figure:
                    labels={"result": "figure"}),
     log:
         "results/{scale}/logs/cost-figure.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m figures cost --table {input.table}"
+        "$SHEARJAM_PYTHON -m figures cost --table {input.table}"
         " --pdf {output.pdf} --png {output.png} > {log} 2>&1"
 
 

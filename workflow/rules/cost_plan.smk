@@ -9,8 +9,8 @@ C = S["cost"]
 COST_REF = C["reference"]
 COST_PHI = configured_phi_J(C["alpha"])
 if COST_PHI is None:
-    raise ValueError(f"config: scales.{SCALE}.cost.alpha = {C['alpha']} needs a "
-                     f"configured phi_J (scales.{SCALE}.phi_J)")
+    _config_error(f"scales.{SCALE}.cost.alpha = {C['alpha']} needs a configured "
+                  f"phi_J (scales.{SCALE}.phi_J)")
 COST_SCENE = ("{integrator}/dt~{dt}/tolerance~{tolerance}/strain~{strain}/"
               "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}/seed~{seed}")
 #: Independent replicas of each systematic setting and of the reference.
@@ -27,9 +27,9 @@ COST_ENGINE_RUN = f"{ENGINE_RUN}{RECORD_UNSTABLE}"
 
 wildcard_constraints:
     integrator=r"heun|verlet",
-    dt=r"[0-9]+(\.[0-9]+)?",
-    tolerance=r"[0-9]e[-+][0-9]{2}",
-    strain=r"[0-9]+(\.[0-9]+)?",
+    dt=naming.NUMBER_PATTERN,
+    tolerance=naming.RATE_PATTERN,
+    strain=naming.NUMBER_PATTERN,
     seed=r"[0-9]+",
 
 
@@ -53,9 +53,9 @@ def cost_settings(series=None, value=None):
 
 def cost_path(settings, seed=COST_SEED):
     return COST_RUN_PATH.format(seed=int(seed),
-        scale=SCALE, integrator=settings["integrator"], dt=f"{settings['dt']:g}",
-        tolerance=f"{settings['contact_tolerance']:.0e}",
-        strain=f"{settings['strain']:g}", alpha=fmt_alpha(C["alpha"]),
+        scale=SCALE, integrator=settings["integrator"], dt=naming.general(settings["dt"]),
+        tolerance=naming.scientific(settings["contact_tolerance"]),
+        strain=naming.general(settings["strain"]), alpha=fmt_alpha(C["alpha"]),
         phi=fmt_phi(COST_PHI), gammadot=fmt_rate(C["gammadot"]), mu="inf",
         N=settings["N"])
 

@@ -25,10 +25,8 @@ rule figure:
                    labels={"figure": "{figure}"}),
     log:
         "results/{scale}/logs/{figure}.log",
-    params:
-        python=PYTHON,
     shell:
-        "{params.python} -m figures {wildcards.figure} --runs {input.runs}"
+        "$SHEARJAM_PYTHON -m figures {wildcards.figure} --runs {input.runs}"
         " --extrapolations {input.extrapolations} --phi-j {input.phi_J}"
         " --pdf {output.pdf} --png {output.png} > {log} 2>&1"
 

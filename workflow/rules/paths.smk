@@ -2,12 +2,15 @@
 # constraints, and the way back from a path to its wildcards.
 #
 # A run is one scene: (alpha, phi, gammadot, mu, N) plus the scale's integrator
-# settings. Its path is canonical and stable: numbers are always formatted the
-# same way (alpha "1.02", phi "0.652", gammadot "1e-04", mu "inf" or "0.1").
+# settings. Its path is canonical, stable and exact (plan/naming.py): alpha
+# "1.02", phi "0.652", gammadot "1e-04", mu "inf" or "0.1", with more digits
+# where a configured value needs them ("2.5e-04"), so the value a path hands
+# to the engine is the configured one.
 
-import math
 import re
 import types
+
+from plan import naming
 
 RUN_PATH = ("results/{scale}/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/"
             "mu~{mu}/N~{N}.nc")
@@ -15,31 +18,21 @@ RUN_PATH = ("results/{scale}/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/"
 
 wildcard_constraints:
     scale=r"[A-Za-z0-9_-]+",
-    alpha=r"[0-9]+\.[0-9]{2}",
-    phi=r"0\.[0-9]{3}",
-    gammadot=r"[0-9]e[-+][0-9]{2}",
-    mu=r"inf|[0-9]+(\.[0-9]+)?",
+    alpha=naming.ALPHA_PATTERN,
+    phi=naming.PHI_PATTERN,
+    gammadot=naming.RATE_PATTERN,
+    mu=naming.MU_PATTERN,
     N=r"[0-9]+",
     figure=r"fig[0-9]+",
 
 
-def fmt_alpha(alpha):
-    return f"{float(alpha):.2f}"
+fmt_alpha = naming.alpha_text
+fmt_phi = naming.phi_text
+fmt_rate = naming.rate_text
+fmt_mu = naming.mu_text
 
 
-def fmt_phi(phi):
-    return f"{float(phi):.3f}"
-
-
-def fmt_rate(gammadot):
-    return f"{float(gammadot):.0e}"
-
-
-def fmt_mu(mu):
-    return "inf" if math.isinf(float(mu)) else f"{float(mu):g}"
-
-
-def run_path(alpha, phi, gammadot, mu=math.inf, N=None):
+def run_path(alpha, phi, gammadot, mu=float("inf"), N=None):
     return RUN_PATH.format(scale=SCALE, alpha=fmt_alpha(alpha), phi=fmt_phi(phi),
                            gammadot=fmt_rate(gammadot), mu=fmt_mu(mu),
                            N=S["N"] if N is None else N)

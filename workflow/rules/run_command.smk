@@ -41,7 +41,7 @@ def segment_stop_options(wildcards, resources):
 #: (where the job stops: wall_option, and a segment's --stop-at-fraction) and
 #: init (where it starts: --init-from, --resume-from, or "").
 ENGINE_RUN = (
-    "NUMBA_NUM_THREADS={threads} {params.python} -m engine run"
+    "NUMBA_NUM_THREADS={threads} $SHEARJAM_PYTHON -m engine run"
     " --alpha {wildcards.alpha} --phi {wildcards.phi} --gammadot {wildcards.gammadot}"
     " --mu {wildcards.mu} --N {wildcards.N} --dt {params.dt}"
     " --integrator {params.integrator} --contact-tolerance {params.tolerance}"
@@ -51,5 +51,5 @@ ENGINE_RUN = (
 #: Appended to ENGINE_RUN where a numerical instability (exit 3) is a result:
 #: the engine's message is recorded in a marker file in place of the output.
 RECORD_UNSTABLE = (
-    " || {{ status=$?; [ $status -eq 3 ] && {params.python} -m analysis"
+    " || {{ status=$?; [ $status -eq 3 ] && $SHEARJAM_PYTHON -m analysis"
     " record-unstable --log {log} --out {output} >> {log} 2>&1; }}")

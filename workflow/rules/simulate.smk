@@ -20,7 +20,7 @@
 
 #: The params the two rules share: the scale's settings and the engine's code.
 GRID_RUN_PARAMS = dict(
-    python=PYTHON, engine_source=ENGINE_SOURCE, dt=S["dt"], integrator=S["integrator"],
+    engine_source=ENGINE_SOURCE, dt=S["dt"], integrator=S["integrator"],
     tolerance=S["contact_tolerance"], seed=S["seed"], warmup=run_warmup,
     strain=S["production_strain"], interval=S["sample_interval"], accuracy=accuracy_options)
 

@@ -13,21 +13,22 @@ def package_sources(package):
 
 
 def _engine_source_hash():
-    """engine.checkpoint.source_hash(): the SHA-256 of the engine's sources
-    (and of timeseries/, the statistics of a run's summary), the code
-    version a run file and a checkpoint record. The module is loaded from its
-    file alone: importing the engine package would import numba here."""
+    """engine.sources.results_digest(): the digest of the code a run's numbers
+    come from (the engine's and timeseries/' modules without comments and
+    docstrings), the code version a run file and a checkpoint record. The
+    module is loaded from its file alone: importing the engine package would
+    import numba here."""
     import importlib.util
 
-    path = os.path.join(workflow.basedir, "engine", "checkpoint.py")
-    spec = importlib.util.spec_from_file_location("_shearjam_engine_checkpoint", path)
+    path = os.path.join(workflow.basedir, "engine", "sources.py")
+    spec = importlib.util.spec_from_file_location("_shearjam_engine_sources", path)
     loaded = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(loaded)
-    return loaded.source_hash()
+    return loaded.results_digest(workflow.basedir)
 
 
-#: A param of every simulation job: a change of the engine's source (its
-#: content, not its mtime) reruns the runs (Snakemake's params trigger).
+#: A param of every simulation job: a change of the code behind a run's
+#: numbers reruns the runs (Snakemake's params trigger); a comment does not.
 ENGINE_SOURCE = _engine_source_hash()
 #: An input of every analysis job: editing analysis/ reruns the datasets.
 # analysis/ reads the blocking errors of timeseries/ (analysis.accuracy).
