@@ -1,8 +1,10 @@
 """Steady-state speed of the engine, in particle-steps per second.
 
 Compilation and state preparation are excluded: each scene is prepared,
-sheared through a warm-up (which also compiles), and then timed over at
-least ``min_seconds`` of wall time.
+its kernels compiled (``System.compile_kernels``: the step and a neighbour
+rebuild as the run makes them, renumbering included, which a warm-up
+without a rebuild would leave to the timed loop), sheared through a
+warm-up, and then timed over at least ``min_seconds`` of wall time.
 
 The warm-up matters: the relaxed start has few contacts (at alpha = 2,
 phi = 0.65, 4.7 per particle against 7.3 in the sheared steady state,
@@ -33,6 +35,7 @@ def bench_scene(scene, warmup_steps=200, min_seconds=3.0, threads=None,
     start = time.perf_counter()
     system = System.create(scene)
     prepared = time.perf_counter()
+    system.compile_kernels()
     if scene.gammadot > 0.0 and warmup_strain > 0.0:
         warmup_steps = max(warmup_steps, system.steps_for_strain(warmup_strain))
     system.advance_steps(warmup_steps)

@@ -41,7 +41,7 @@ FORMAT_VERSION = 1
 
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 #: Source files whose content defines the code version of a checkpoint.
-_SOURCE_GLOBS = ("engine/*.py", "timeseries/*.py")
+_SOURCE_GLOBS = ("engine/**/*.py", "timeseries/*.py")  # engine/run/ too
 RESTART_HINT = "use --restart to start over"
 
 

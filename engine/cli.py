@@ -519,11 +519,11 @@ def _run_run(args):
     progress = None if args.quiet else _Progress(
         sys.stderr, args.progress, args.progress_every, scene, spec, args.init_from)
     log = (lambda message: None) if args.quiet else progress.note
-    outcome = run.execute(scene, spec, args.out, checkpoint=args.checkpoint,
-                          restart=args.restart, init_from=args.init_from,
-                          max_wall_time=args.max_wall_time, progress=progress, log=log,
-                          handle_signals=True, threads=args.threads,
-                          resume_from=args.resume_from, segment_end=segment_end)
+    outcome = run.execute(scene, spec, args.out, run.RunOptions(
+        checkpoint=args.checkpoint, restart=args.restart, init_from=args.init_from,
+        resume_from=args.resume_from, segment_end=segment_end,
+        max_wall_time=args.max_wall_time, threads=args.threads, handle_signals=True,
+        progress=progress, log=log))
     if outcome.status == "segment":
         return 0
     if outcome.status == "stopped":

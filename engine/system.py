@@ -198,6 +198,17 @@ class System:
             if rebuild:
                 self.rebuild_neighbours(renumber=self.renumbers)
 
+    def compile_kernels(self):
+        """Compile, or load from numba's cache, the kernels ``advance_steps``
+        calls (the step, a neighbour rebuild as it makes them), by a rebuild
+        and one step of a copy, which is returned: this system is left as
+        it is. Before a timed loop, so that its time counts no compilation
+        (numba compiles a kernel at its first call)."""
+        copy = System(self.scene, self.state())
+        copy.rebuild_neighbours(renumber=copy.renumbers)
+        copy.advance_steps(1)
+        return copy
+
     def _check_stable(self):
         """Stop with a clear message when the integration has left its
         stability limit: a non-finite state, or particles whose non-affine

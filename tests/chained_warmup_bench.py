@@ -45,7 +45,7 @@ def run_chain(args):
                            strain=args.strain, sample_interval=args.interval,
                            measure=("stress", "velocity"))
         if not out.exists():
-            outcome = run.execute(scene, spec, out, init_from=previous)
+            outcome = run.execute(scene, spec, out, run.RunOptions(init_from=previous))
             print(json.dumps({"seed": args.seed, "gammadot": rate, "fresh": fresh,
                               "wall_time": round(outcome.attrs["wall_time"], 1)}),
                   flush=True)

@@ -33,7 +33,7 @@ def _start():
 @pytest.fixture(scope="module")
 def auto_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("auto") / "run.nc"
-    return run.execute(SCENE, AUTO, out, initial_state=_start())
+    return run.execute(SCENE, AUTO, out, run.RunOptions(initial_state=_start()))
 
 
 def test_auto_run_stops_when_targets_are_reached(auto_run):
@@ -95,7 +95,8 @@ def test_auto_warmup_cuts_the_series_of_the_same_trajectory(auto_run, tmp_path):
     a = auto_run.attrs
     plain = run.RunSpec(warmup_strain=0.0, strain=(a["steps"] // 20) * 0.1,
                         sample_interval=0.1)
-    whole = run.execute(SCENE, plain, tmp_path / "plain.nc", initial_state=_start())
+    whole = run.execute(SCENE, plain, tmp_path / "plain.nc",
+                        run.RunOptions(initial_state=_start()))
     assert whole.attrs["steps"] == a["steps"]
     cut = a["warmup_discarded_samples"]
     for name, values in auto_run.series.items():
@@ -122,9 +123,10 @@ def test_stopped_and_resumed_run_ends_as_the_uninterrupted_one(auto_run, tmp_pat
     # in the warm-up before any check, between checks (mid-interval), and
     # late in the production (the rule's state comes from the checkpoint)
     for stop in (55, 1010, auto_run.attrs["steps"] - 30):
-        part = run.execute(SCENE, AUTO, out, initial_state=start, stop_after_steps=stop)
+        part = run.execute(SCENE, AUTO, out,
+                           run.RunOptions(initial_state=start, stop_after_steps=stop))
         assert part.status == "stopped", stop
-    last = run.execute(SCENE, AUTO, out, initial_state=start)
+    last = run.execute(SCENE, AUTO, out, run.RunOptions(initial_state=start))
     assert last.status == "complete"
     assert output.read_run(out).attrs["resumes"] == 3
     assert_same_run(auto_run.out, out)
@@ -145,8 +147,8 @@ def test_segments_carry_the_rules_and_pass_a_finished_run_on(auto_run, tmp_path)
     previous = None
     for k, end in enumerate(ends, start=1):
         out = tmp_path / f"run.segment~{k}-of-{segments}.npz"
-        part = run.execute(SCENE, AUTO, out, initial_state=start, resume_from=previous,
-                           segment_end=end)
+        part = run.execute(SCENE, AUTO, out, run.RunOptions(
+            initial_state=start, resume_from=previous, segment_end=end))
         assert part.status == "segment" and out.exists(), k
         assert not run.default_checkpoint_path(out).exists()
         step = ckpt.load(out)[2]["run_step"]
@@ -154,8 +156,8 @@ def test_segments_carry_the_rules_and_pass_a_finished_run_on(auto_run, tmp_path)
         if end >= steps:
             assert "accuracy rules ended it" in part.reason
         previous = out
-    final = run.execute(SCENE, AUTO, tmp_path / "run.nc", initial_state=start,
-                        resume_from=previous)
+    final = run.execute(SCENE, AUTO, tmp_path / "run.nc",
+                        run.RunOptions(initial_state=start, resume_from=previous))
     assert final.status == "complete"
     assert output.read_run(final.out).attrs["resumes"] == segments - 1
     assert_same_run(auto_run.out, final.out)
@@ -207,8 +209,10 @@ def test_fixed_warmup_with_targets_samples_the_fixed_grid(tmp_path):
                         targets=(Target("wz_over_gammadot", error=0.05),),
                         check_interval=0.5)
     start = _start()
-    a = run.execute(SCENE, fixed, tmp_path / "fixed.nc", initial_state=start)
-    b = run.execute(SCENE, loose, tmp_path / "loose.nc", initial_state=start)
+    a = run.execute(SCENE, fixed, tmp_path / "fixed.nc",
+                    run.RunOptions(initial_state=start))
+    b = run.execute(SCENE, loose, tmp_path / "loose.nc",
+                    run.RunOptions(initial_state=start))
     assert b.attrs["stop_reason"] == "targets reached" and b.attrs["warmup_reason"] \
         == "fixed strain"
     n = len(b.strain)

@@ -61,7 +61,8 @@ def runs(tmp_path_factory):
     paths = {}
     for name, scene in (("sphere", SPHERE), ("spheroid", SPHEROID)):
         paths[name] = folder / f"{name}.nc"
-        run.execute(scene, SHORT, paths[name], initial_state=_start(scene))
+        run.execute(scene, SHORT, paths[name],
+                    run.RunOptions(initial_state=_start(scene)))
     return paths
 
 

@@ -1,16 +1,23 @@
-"""Tests of engine/run.py, engine/output.py and engine/checkpoint.py: the run
-file, split runs, refused checkpoints, starting from another run, and the
-power balance of steady shear (docs/model.md eq. (5.19))."""
+"""Tests of engine/run/, engine/output.py and engine/checkpoint.py: the run
+file, split runs, refused checkpoints, starting from another run, the
+kernels compiled before the clock starts, and the power balance of steady
+shear (docs/model.md eq. (5.19))."""
+import json
+import os
 import shutil
+import subprocess
+import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from engine import Scene
+from engine import Scene, System
 from engine import checkpoint as ckpt
 from engine import measure, output, run
 from engine.prepare import initial_state
+from engine.run import driver, saving
 
 #: Small scenes at a high shear rate: 1000 steps per unit strain.
 SPHERE = Scene(N=64, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.1, seed=2)
@@ -24,6 +31,7 @@ SUMMARY_NAMES = ["p", "sigma", "eta", "v", "w", "v_over_w", "W", "wz_over_gammad
                  "power_in", "power_dissipated"]
 GLOBAL_ATTRS = list(Scene().as_dict()) + [
     "code_version", "numba_version", "wall_time", "steps", "particle_steps_per_second",
+    "preparation_time", "compile_time", "stepping_time", "stepping_cpu_time", "cpu_time",
     "start_strain", "end_strain", "resumed", "warmup_strain", "production_strain",
     "sample_interval", "measure", "init_from"]
 
@@ -37,14 +45,15 @@ def _start(scene):
 @pytest.fixture(scope="module")
 def spheroid_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("spheroid") / "run.nc"
-    outcome = run.execute(SPHEROID, STEADY, out, initial_state=_start(SPHEROID))
+    outcome = run.execute(SPHEROID, STEADY, out,
+                          run.RunOptions(initial_state=_start(SPHEROID)))
     return outcome
 
 
 @pytest.fixture(scope="module")
 def sphere_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("sphere") / "run.nc"
-    return run.execute(SPHERE, STEADY, out, initial_state=_start(SPHERE))
+    return run.execute(SPHERE, STEADY, out, run.RunOptions(initial_state=_start(SPHERE)))
 
 
 def test_run_file_has_every_variable_and_attribute(spheroid_run):
@@ -116,16 +125,17 @@ def _same_state(a, b):
 
 def test_split_run_equals_continuous_run_bit_for_bit(tmp_path):
     start = _start(SPHEROID)
-    whole = run.execute(SPHEROID, SHORT, tmp_path / "whole.nc", initial_state=start)
+    whole = run.execute(SPHEROID, SHORT, tmp_path / "whole.nc",
+                        run.RunOptions(initial_state=start))
     split_out = tmp_path / "split.nc"
-    first = run.execute(SPHEROID, SHORT, split_out, initial_state=start,
-                        stop_after_steps=55)  # inside the warm-up
+    first = run.execute(SPHEROID, SHORT, split_out,  # stopped inside the warm-up
+                        run.RunOptions(initial_state=start, stop_after_steps=55))
     assert first.status == "stopped" and first.checkpoint.exists()
     assert not split_out.exists()
-    second = run.execute(SPHEROID, SHORT, split_out, initial_state=start,
-                         stop_after_steps=213)  # inside the production
+    second = run.execute(SPHEROID, SHORT, split_out,  # stopped inside the production
+                         run.RunOptions(initial_state=start, stop_after_steps=213))
     assert second.status == "stopped" and len(second.strain) == 5
-    third = run.execute(SPHEROID, SHORT, split_out, initial_state=start)
+    third = run.execute(SPHEROID, SHORT, split_out, run.RunOptions(initial_state=start))
     assert third.status == "complete" and not third.checkpoint.exists()
     _same_state(whole.system, third.system)
     for name in whole.series:
@@ -141,10 +151,12 @@ def test_split_run_equals_continuous_run_bit_for_bit(tmp_path):
 
 def test_measuring_less_follows_the_same_trajectory(tmp_path):
     start = _start(SPHERE)
-    full = run.execute(SPHERE, SHORT, tmp_path / "full.nc", initial_state=start)
+    full = run.execute(SPHERE, SHORT, tmp_path / "full.nc",
+                       run.RunOptions(initial_state=start))
     spec = run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.02,
                        measure=("velocity",))
-    less = run.execute(SPHERE, spec, tmp_path / "less.nc", initial_state=start)
+    less = run.execute(SPHERE, spec, tmp_path / "less.nc",
+                       run.RunOptions(initial_state=start))
     _same_state(full.system, less.system)
     np.testing.assert_array_equal(full.series["v2"], less.series["v2"])
     ds = output.read_run(less.out)
@@ -157,7 +169,8 @@ def stopped_run(tmp_path):
     """A sphere run stopped after 60 steps, with its checkpoint."""
     out = tmp_path / "run.nc"
     start = _start(SPHERE)
-    outcome = run.execute(SPHERE, SHORT, out, initial_state=start, stop_after_steps=60)
+    outcome = run.execute(SPHERE, SHORT, out,
+                          run.RunOptions(initial_state=start, stop_after_steps=60))
     assert outcome.status == "stopped"
     return out, outcome.checkpoint, start
 
@@ -169,7 +182,7 @@ def test_truncated_and_corrupt_checkpoints_are_refused(stopped_run):
     shutil.copy(checkpoint, good)
     checkpoint.write_bytes(data[: len(data) // 2])
     with pytest.raises(ckpt.CheckpointError, match=r"unreadable.*--restart"):
-        run.execute(SPHERE, SHORT, out, initial_state=start)
+        run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=start))
     # flip bytes inside the payload of the velocity array and of the metadata
     with zipfile.ZipFile(good) as archive:
         offsets = {info.filename: info.header_offset for info in archive.infolist()}
@@ -180,10 +193,10 @@ def test_truncated_and_corrupt_checkpoints_are_refused(stopped_run):
         checkpoint.write_bytes(bytes(corrupt))
         with pytest.raises(ckpt.CheckpointError,
                            match=f"checkpoint {checkpoint} is (unreadable|corrupt)"):
-            run.execute(SPHERE, SHORT, out, initial_state=start)
+            run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=start))
     checkpoint.write_bytes(b"")
     with pytest.raises(ckpt.CheckpointError, match="unreadable"):
-        run.execute(SPHERE, SHORT, out, initial_state=start)
+        run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=start))
     # a valid checkpoint whose arrays were altered: checksum
     state, series, meta = ckpt.load(good)
     meta_copy = dict(meta)
@@ -192,29 +205,31 @@ def test_truncated_and_corrupt_checkpoints_are_refused(stopped_run):
     ckpt.save(checkpoint, state, series, meta_copy)
     assert ckpt.load(checkpoint)[2]["checksum"] != arrays_checksum
     shutil.copy(good, checkpoint)
-    assert run.execute(SPHERE, SHORT, out, initial_state=start).status == "complete"
+    assert run.execute(SPHERE, SHORT, out,
+                       run.RunOptions(initial_state=start)).status == "complete"
 
 
 def test_checkpoint_of_another_scene_spec_or_code_is_refused(stopped_run, monkeypatch):
     out, checkpoint, start = stopped_run
     with pytest.raises(ckpt.CheckpointError,
                        match=r"different scene: phi = 0.62 there, 0.6 here"):
-        run.execute(SPHERE.replace(phi=0.6), SHORT, out, initial_state=start)
+        run.execute(SPHERE.replace(phi=0.6), SHORT, out,
+                    run.RunOptions(initial_state=start))
     with pytest.raises(ckpt.CheckpointError,
                        match=r"different run specification: strain = 0.2 there, 0.3"):
         run.execute(SPHERE, run.RunSpec(warmup_strain=0.1, strain=0.3,
                                         sample_interval=0.02), out,
-                    initial_state=start)
+                    run.RunOptions(initial_state=start))
     other_start = dict(start, pos=start["pos"] + 0.01)
     with pytest.raises(ckpt.CheckpointError, match="different initial state"):
-        run.execute(SPHERE, SHORT, out, initial_state=other_start)
+        run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=other_start))
     monkeypatch.setattr(ckpt, "source_hash", lambda: "0" * 64)
     with pytest.raises(ckpt.CheckpointError, match=r"another code version|code version"):
-        run.execute(SPHERE, SHORT, out, initial_state=start)
+        run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=start))
     monkeypatch.undo()
     # --restart starts over and replaces the checkpoint
-    outcome = run.execute(SPHERE.replace(phi=0.6), SHORT, out, restart=True,
-                          initial_state=start)
+    outcome = run.execute(SPHERE.replace(phi=0.6), SHORT, out,
+                          run.RunOptions(restart=True, initial_state=start))
     assert outcome.status == "complete" and output.read_run(out).attrs["phi"] == 0.6
 
 
@@ -245,7 +260,8 @@ def test_schedule_is_in_whole_steps():
 def test_init_from_an_earlier_run(sphere_run, tmp_path):
     slower = SPHERE.replace(gammadot=5e-3)
     spec = run.RunSpec(warmup_strain=0.05, strain=0.1, sample_interval=0.05)
-    outcome = run.execute(slower, spec, tmp_path / "slow.nc", init_from=sphere_run.out)
+    outcome = run.execute(slower, spec, tmp_path / "slow.nc",
+                          run.RunOptions(init_from=sphere_run.out))
     ds = output.read_run(outcome.out)
     assert ds.attrs["init_from"] == str(sphere_run.out.resolve())
     assert ds.attrs["init_from_gammadot"] == SPHERE.gammadot
@@ -255,11 +271,11 @@ def test_init_from_an_earlier_run(sphere_run, tmp_path):
     assert ds.attrs["end_strain"] == pytest.approx(4.15)
     with pytest.raises(run.RunError, match=r"its N = 64 differs"):
         run.execute(Scene(N=128, phi=0.62, gammadot=1e-2), spec, tmp_path / "x.nc",
-                    init_from=sphere_run.out)
+                    run.RunOptions(init_from=sphere_run.out))
     bad = tmp_path / "bad.nc"
     bad.write_bytes(b"not a netcdf file")
     with pytest.raises(output.OutputError, match="cannot read"):
-        run.execute(slower, spec, tmp_path / "y.nc", init_from=bad)
+        run.execute(slower, spec, tmp_path / "y.nc", run.RunOptions(init_from=bad))
 
 
 def test_checkpoint_intervals_in_strain_and_wall_time(tmp_path, monkeypatch):
@@ -275,25 +291,27 @@ def test_checkpoint_intervals_in_strain_and_wall_time(tmp_path, monkeypatch):
     spec = run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.02,
                        checkpoint_every_seconds=float("inf"),
                        checkpoint_every_strain=0.05)
-    run.execute(SPHERE, spec, tmp_path / "a.nc", initial_state=start)
+    run.execute(SPHERE, spec, tmp_path / "a.nc", run.RunOptions(initial_state=start))
     assert saved_steps == [50, 100, 150, 200, 250]
     saved_steps.clear()
     spec = run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.02,
                        checkpoint_every_seconds=1e-9)
-    outcome = run.execute(SPHERE, spec, tmp_path / "b.nc", initial_state=start)
+    outcome = run.execute(SPHERE, spec, tmp_path / "b.nc",
+                          run.RunOptions(initial_state=start))
     assert len(saved_steps) >= 10  # after every chunk
     assert not outcome.checkpoint.exists()
 
 
 def test_two_processes_never_run_the_same_output(tmp_path):
     out = tmp_path / "run.nc"
-    held = run._lock(out)  # as another process would hold it
+    held = saving.lock_output(out)  # as another process would hold it
     try:
         with pytest.raises(run.RunError, match="another process is running"):
-            run.execute(SPHERE, SHORT, out, initial_state=_start(SPHERE))
+            run.execute(SPHERE, SHORT, out, run.RunOptions(initial_state=_start(SPHERE)))
     finally:
         held.close()
-    assert run.execute(SPHERE, SHORT, out, initial_state=_start(SPHERE)).status == \
+    assert run.execute(SPHERE, SHORT, out,
+                       run.RunOptions(initial_state=_start(SPHERE))).status == \
         "complete"
 
 
@@ -333,3 +351,68 @@ def test_prepare_does_not_import_system():
     assert modules and not {"system", "engine.system", "engine"} & modules, modules
     with pytest.raises(TypeError, match="system_type"):
         initial_state(SPHERE)
+
+
+def test_compiling_first_leaves_the_state_and_the_trajectory_as_they_are(tmp_path,
+                                                                          monkeypatch):
+    """The driver compiles the loop's kernels on a copy of the state before
+    its first step (``System.compile_kernels``, docs/run-driver.md): the
+    system is not touched, and a run without that step has the same bits."""
+    start = _start(SPHEROID)
+    system = System(SPHEROID, start)
+    before = system.state()
+    system.compile_kernels()
+    after = system.state()
+    assert all(np.array_equal(before[name], after[name]) for name in before)
+    compiled = run.execute(SPHEROID, SHORT, tmp_path / "compiled.nc",
+                           run.RunOptions(initial_state=start))
+    assert compiled.attrs["compile_time"] > 0
+    monkeypatch.setattr(driver, "_compile_kernels", lambda system, groups: None)
+    lazy = run.execute(SPHEROID, SHORT, tmp_path / "lazy.nc",
+                       run.RunOptions(initial_state=start))
+    a, b = output.read_run(compiled.out), output.read_run(lazy.out)
+    for name in a.data_vars:
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True), name
+
+
+#: A tiny run in a fresh process; prints its cost attributes and a hash of
+#: its final positions.
+TINY_RUN = """
+import hashlib, json, sys
+from engine import Scene, run
+from engine.prepare import initial_state
+scene = Scene(N=64, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.1, seed=2,
+              integrator="verlet")
+spec = run.RunSpec(warmup_strain=0.05, strain=0.1, sample_interval=0.02,
+                   measure=("stress",))
+start = initial_state(scene, relax_overlaps=False)
+outcome = run.execute(scene, spec, sys.argv[1], run.RunOptions(initial_state=start))
+print(json.dumps({name: outcome.attrs[name] for name in
+                  ("compile_time", "stepping_cpu_time", "stepping_time")}
+                 | {"pos": hashlib.sha256(outcome.system.pos.tobytes()).hexdigest()}))
+"""
+
+
+@pytest.mark.slow
+def test_compilation_is_not_counted_as_stepping(tmp_path):
+    """From an empty numba cache a tiny run compiles for seconds; that time
+    is its ``compile_time``, and its stepping CPU time is a small fraction
+    of it (before, the first chunk's compilation counted as stepping). A
+    second run loads the kernels from the cache, and ends in the same bits."""
+    repo = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), NUMBA_NUM_THREADS="1",
+               PYTHONPATH=os.pathsep.join([str(repo), os.environ.get("PYTHONPATH", "")]))
+
+    def tiny_run(name):
+        done = subprocess.run([sys.executable, "-c", TINY_RUN, str(tmp_path / name)],
+                              env=env, cwd=repo, capture_output=True, text=True,
+                              timeout=1800)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    cold, warm = tiny_run("cold.nc"), tiny_run("warm.nc")
+    assert cold["compile_time"] > 0 and warm["compile_time"] > 0
+    assert cold["stepping_cpu_time"] < 0.1 * cold["compile_time"], cold
+    assert warm["compile_time"] < cold["compile_time"], (cold, warm)
+    assert cold["pos"] == warm["pos"]
+

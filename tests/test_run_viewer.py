@@ -28,8 +28,8 @@ SPEC = engine_run.RunSpec(warmup_strain=0.1, strain=0.2, sample_interval=0.01)
 def run_file(tmp_path_factory):
     out = tmp_path_factory.mktemp("viewer") / "run.nc"
     # unrelaxed start: the warm-up removes the overlaps, FIRE is not needed here
-    engine_run.execute(SCENE, SPEC, out,
-                       initial_state=initial_state(SCENE, relax_overlaps=False))
+    start = initial_state(SCENE, relax_overlaps=False)
+    engine_run.execute(SCENE, SPEC, out, engine_run.RunOptions(initial_state=start))
     return out
 
 

@@ -48,8 +48,8 @@ def test_three_segments_end_bit_for_bit_where_one_run_ends(capsys, tmp_path):
 
     # segment 2 interrupted after 5 of its steps (as by its time limit) ...
     spec = run.RunSpec(warmup_strain=0.02, strain=0.06, sample_interval=0.01)
-    stopped = run.execute(Scene(**SCENE), spec, second, resume_from=first,
-                          segment_end=2 * total // 3, stop_after_steps=total // 3 + 5)
+    stopped = run.execute(Scene(**SCENE), spec, second, run.RunOptions(resume_from=first,
+                          segment_end=2 * total // 3, stop_after_steps=total // 3 + 5))
     assert stopped.status == "stopped" and not second.exists()
     working = run.default_checkpoint_path(second)
     assert ckpt.load(working)[2]["run_step"] == total // 3 + 5

@@ -91,8 +91,8 @@ def test_the_engine_source_hash_follows_the_timeseries_package(tmp_path, monkeyp
     edit there changes the code version of runs and checkpoints (and reruns
     the workflow's runs, whose param is this hash)."""
     from engine import checkpoint
-    for relative in ("engine/run.py", "timeseries/errors.py", "analysis/fits.py"):
-        (tmp_path / relative).parent.mkdir(exist_ok=True)
+    for relative in ("engine/run/driver.py", "timeseries/errors.py", "analysis/fits.py"):
+        (tmp_path / relative).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / relative).write_text("x = 1\n")
     monkeypatch.setattr(checkpoint, "_PACKAGE_ROOT", tmp_path)
     source_hash = checkpoint.source_hash.__wrapped__  # bypass the cache
@@ -100,4 +100,8 @@ def test_the_engine_source_hash_follows_the_timeseries_package(tmp_path, monkeyp
     (tmp_path / "analysis/fits.py").write_text("x = 2\n")
     assert source_hash() == before
     (tmp_path / "timeseries/errors.py").write_text("x = 2\n")
+    assert source_hash() != before
+    # and so does an edit of the run driver, a subpackage of the engine
+    before = source_hash()
+    (tmp_path / "engine/run/driver.py").write_text("x = 2\n")
     assert source_hash() != before
