@@ -59,6 +59,7 @@ def test_edits_that_change_no_result_keep_the_digest(tree, relative, old, new):
 @pytest.mark.parametrize("relative, old, new", [
     ("engine/integrate.py", "\nimport numpy as np\n", "\nimport numpy as np\nEXTRA = 1.0\n"),
     ("timeseries/errors.py", "\nimport", "\nBLOCKS = 2\nimport"),
+    ("engine/run/driver.py", "\nimport", "\nDRIVER = 2\nimport"),   # a subpackage
 ])
 def test_edits_of_the_code_change_the_digest(tree, relative, old, new):
     before = sources.results_digest(tree)
