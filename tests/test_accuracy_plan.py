@@ -166,6 +166,7 @@ def accuracy_config(tmp_path, production=None, warmup=True):
 RUN = "results/accuracy/runs/alpha~1.02/phi~0.652/gammadot~1e-01/mu~inf/N~{N}.nc"
 
 
+@pytest.mark.slow
 def test_the_command_of_a_large_run_carries_its_targets(tmp_path):
     config = accuracy_config(tmp_path)
     out = snakemake(RUN.format(N=256), RUN.format(N=128), "-n", "-p", "--configfile",
@@ -185,6 +186,7 @@ def test_the_command_of_a_large_run_carries_its_targets(tmp_path):
     assert large in again.stdout
 
 
+@pytest.mark.slow
 def test_the_estimate_uses_the_expected_strains_and_says_so(tmp_path):
     config = accuracy_config(tmp_path, warmup=False)
     out = snakemake("estimate", "--cores", "1", "--configfile", str(config), cwd=tmp_path)
@@ -206,6 +208,7 @@ def test_the_estimate_uses_the_expected_strains_and_says_so(tmp_path):
     ({"wz_over_gammadot": -0.1}, "accuracy.production.N_large.targets.wz_over_gammadot"),
     ({"no_such_value": 0.1}, "no measured error of 'no_such_value'"),
 ])
+@pytest.mark.slow
 def test_a_bad_target_is_refused_with_one_line(tmp_path, targets, message):
     config = accuracy_config(tmp_path, production={"N_large": {
         "targets": targets, "min_strain": 0.01, "max_strain": 0.04}})
@@ -216,6 +219,7 @@ def test_a_bad_target_is_refused_with_one_line(tmp_path, targets, message):
     assert "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
 def test_crossed_strain_bounds_are_refused(tmp_path):
     config = accuracy_config(tmp_path, production={"N_large": {
         "targets": {"wz_over_gammadot": 0.006}, "min_strain": 0.5, "max_strain": 0.04}})
@@ -224,6 +228,7 @@ def test_crossed_strain_bounds_are_refused(tmp_path):
     assert out.returncode != 0 and len(errors) == 1 and "exceeds max_strain" in errors[0]
 
 
+@pytest.mark.slow
 def test_a_run_too_long_for_one_job_keeps_its_targets_in_every_segment(tmp_path):
     """A run whose longest strains need several jobs is split into segments
     that all carry its accuracy rules (tests/test_cluster.py runs one)."""
@@ -243,6 +248,7 @@ def test_a_run_too_long_for_one_job_keeps_its_targets_in_every_segment(tmp_path)
     assert all("--target p=2%" in c and "--max-strain 0.04" in c for c in commands)
 
 
+@pytest.mark.slow
 def test_targets_of_a_class_without_runs_are_refused(tmp_path):
     config_path = accuracy_config(tmp_path, warmup=False)
     config = yaml.safe_load(config_path.read_text())

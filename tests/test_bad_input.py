@@ -324,6 +324,7 @@ def test_figure_from_foreign_datasets(runs, aggregate, kind, capsys, tmp_path):
      "scales.smoke.gammadots"),
     ("    chain_init: true\n", "    chain_init: true\n    colour: red\n", "scales.smoke"),
 ])
+@pytest.mark.slow
 def test_malformed_config_value(old, new, where, tmp_path):
     """Criterion: a config file with a malformed value stops the workflow
     (dry run) with exactly one line on stderr, ``error: config: KEY: ...``,

@@ -19,7 +19,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import trajectory_hashes
+
+pytestmark = pytest.mark.slow  # the slow tier (docs/testing.md)
 
 SCRIPT = Path(__file__).with_name("trajectory_hashes.py")
 FIRST = [name for name in trajectory_hashes.VARIANTS if name != "capped spheres"]

@@ -9,6 +9,7 @@ code (docs/cluster.md):
   engine its runs (in a copy of the repository, with every output of fig 4
   marked up to date by ``snakemake --touch``).
 """
+import pytest
 import os
 import re
 import shutil
@@ -20,6 +21,8 @@ import numpy as np
 import yaml
 
 from engine import output
+
+pytestmark = pytest.mark.slow  # the slow tier (docs/testing.md)
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -30,7 +30,8 @@ def test_lint_is_clean(tmp_path):
     assert "Congratulations" in out.stdout + out.stderr
 
 
-@pytest.mark.parametrize("scale", ["smoke", "quick", "paper"])
+@pytest.mark.parametrize("scale", ["smoke", "quick",
+                                   pytest.param("paper", marks=pytest.mark.slow)])
 def test_dry_run_builds_the_dag(tmp_path, scale):
     start = time.perf_counter()
     out = snakemake("-n", "--cores", "2", "--config", f"scale={scale}", cwd=tmp_path)
@@ -40,6 +41,7 @@ def test_dry_run_builds_the_dag(tmp_path, scale):
     assert elapsed < 60, f"{scale} DAG took {elapsed:.0f} s"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", [[], ["--config", "scale=paper"]],
                          ids=["profile alone", "profile and --config"])
 def test_dry_run_with_slurm_profile(tmp_path, config):
@@ -113,6 +115,7 @@ def smoke(tmp_path_factory):
     return work / "results" / "smoke"
 
 
+@pytest.mark.slow
 def test_smoke_scale_builds_every_figure(smoke):
     for figure in FIGURES:
         for ext in ("pdf", "png"):
@@ -120,6 +123,7 @@ def test_smoke_scale_builds_every_figure(smoke):
             assert path.is_file() and path.stat().st_size > 1000, path
 
 
+@pytest.mark.slow
 def test_smoke_datasets_have_the_expected_variables(smoke):
     with xr.open_dataset(smoke / "runs.nc", engine="netcdf4") as runs:
         for name in ("p", "sigma", "eta", "v", "w", "v_over_w", "W", "wz_over_gammadot",
@@ -140,6 +144,7 @@ def test_smoke_datasets_have_the_expected_variables(smoke):
         assert 1.0 in phi_J["alpha"].values and 1.02 in phi_J["alpha"].values
 
 
+@pytest.mark.slow
 def test_smoke_comparison_has_a_row_for_every_study_entry(smoke):
     import csv
 
@@ -153,6 +158,7 @@ def test_smoke_comparison_has_a_row_for_every_study_entry(smoke):
     assert (smoke / "comparison.md").read_text().startswith("# Comparison with the study")
 
 
+@pytest.mark.slow
 def test_smoke_report_holds_every_figure_with_its_caption(smoke):
     """`snakemake --report` after the smoke build: one HTML file with the
     workflow description, every figure's PNG under its own caption, and the
@@ -182,6 +188,7 @@ def test_smoke_report_holds_every_figure_with_its_caption(smoke):
     assert set(categories) == {"Figures", "Cost study", "Comparison with the study"}
 
 
+@pytest.mark.slow
 def test_smoke_figure_through_generic_cluster_executor(tmp_path):
     """The cluster path without a cluster: Snakemake's generic cluster
     executor with a fake submit command that runs each job script at once
@@ -201,7 +208,8 @@ def test_smoke_figure_through_generic_cluster_executor(tmp_path):
         assert (tmp_path / "results" / "smoke" / "figures" / f"fig8.{ext}").is_file()
 
 
-@pytest.mark.parametrize("scale", ["smoke", "quick", "paper"])
+@pytest.mark.parametrize("scale", ["smoke", "quick",
+                                   pytest.param("paper", marks=pytest.mark.slow)])
 def test_dry_run_of_the_cost_study(tmp_path, scale):
     out = snakemake("cost", "-n", "--cores", "2", "--config", f"scale={scale}",
                     cwd=tmp_path)
@@ -234,6 +242,7 @@ def test_estimate_prints_cpu_hours_without_running_anything(tmp_path):
     assert "total" in (tmp_path / "results" / "paper" / "logs" / "estimate.log").read_text()
 
 
+@pytest.mark.slow
 def test_smoke_cost_study_end_to_end(smoke):
     """The whole study at the smoke scale (part of the default target, under
     a minute): every series in the table, CPU times and deviations, the

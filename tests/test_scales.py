@@ -87,6 +87,7 @@ def test_quick_every_swept_figure_shows_the_study_top_rate(quick_dry_run):
         assert any("gammadot~1e-04" in run for run in reads[figure]), figure
 
 
+@pytest.mark.slow
 def test_workstation_dag_and_estimate(tmp_path):
     """The workstation scale builds its DAG, and `estimate` puts it within an
     overnight run on 32 cores: at most 300 CPU hours, no run over 6 hours."""
@@ -104,6 +105,7 @@ def test_workstation_dag_and_estimate(tmp_path):
     ("scan_gammadots", "[1.0e-4, 2.0e-4, 5.0e-4, 1.0e-3]", "highest"),
     ("sweep_gammadots", "[3.0e-4, 1.0e-2]", "not one of gammadots"),
 ])
+@pytest.mark.slow
 def test_rate_subsets_are_checked(tmp_path, key, value, message):
     text = (REPO / "config.yaml").read_text()
     start = text.index("  quick:")
