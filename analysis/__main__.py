@@ -72,9 +72,13 @@ def _phi_j(args):
             [d for d in grid["p"].dims if d != "N"]).values)))
         result = jamming_dataset(grid[["p", "p_err"]], reference_alpha=1.0,
                                  configured=configured).sel(alpha=[alpha])
-    result["phi_J_used"] = ("alpha", np.round(result["phi_J"].values, 3))
-    result["phi_J_used"].attrs = {"units": "1", "long_name":
-                                  "phi_J rounded to the run grid (0.001), used for runs"}
+    # A determined value is rounded to the run grid (0.001); a configured one
+    # is run as configured.
+    used = result["phi_J"].values if bool(result["configured"].values[0]) \
+        else np.round(result["phi_J"].values, 3)
+    result["phi_J_used"] = ("alpha", used)
+    result["phi_J_used"].attrs = {"units": "1", "long_name": "phi_J used for runs (configured: "
+                                  "as configured; determined: rounded to 0.001)"}
     result.attrs["title"] = f"shearjam: jamming density at alpha = {alpha:g}"
     aggregation.write(result, args.out, args.command)
     print(f"phi_J(alpha={alpha:g}) = {float(result['phi_J'].values[0]):.4f} "

@@ -29,6 +29,18 @@ def record(case, quantity, value, criterion=None):
         CRITERIA[case] = criterion
 
 
+def as_items():
+    """The table and criteria as JSON-able lists (what an xdist worker sends)."""
+    return [[case, quantity, value, CRITERIA.get(case)]
+            for (case, quantity), value in WORST.items()]
+
+
+def merge_items(items):
+    """Take in another process's ``as_items``."""
+    for case, quantity, value, criterion in items:
+        record(case, quantity, value, criterion)
+
+
 def as_document():
     """The table as a JSON-able dict: case -> {quantity: worst value}."""
     document = {}

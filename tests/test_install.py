@@ -22,16 +22,13 @@ def _editable():
 @pytest.mark.skipif(not _editable(), reason="shearjam is not installed in editable mode")
 def test_a_package_added_to_the_repository_is_importable_without_reinstalling(tmp_path):
     """(timeseries/ gave ModuleNotFoundError until `pip install -e .` ran
-    again): the editable install puts the repository root on sys.path."""
-    name = f"probe_package_{os.getpid()}"
-    package = REPO / name
-    package.mkdir()
-    try:
-        (package / "__init__.py").write_text("ANSWER = 42\n")
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-        done = subprocess.run([sys.executable, "-c", f"import {name}; print({name}.ANSWER)"],
-                              cwd=tmp_path, env=env, capture_output=True, text=True)
-    finally:
-        (package / "__init__.py").unlink()
-        package.rmdir()
-    assert done.returncode == 0 and done.stdout.strip() == "42", done.stderr
+    again): the editable install puts the repository root itself on
+    sys.path, so every package in it, also one added later, is importable.
+    Checked in a fresh interpreter outside the repository, without
+    PYTHONPATH (no package is written into the repository: another test
+    process may be reading it)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-c", "import json, sys; print(json.dumps(sys.path))"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
+    entries = [Path(entry).resolve() for entry in json.loads(done.stdout) if entry]
+    assert REPO in entries, entries

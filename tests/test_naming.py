@@ -71,9 +71,10 @@ def test_a_value_without_a_name_is_refused_in_one_line(text, value):
 
 @pytest.mark.slow
 def test_a_configured_rate_and_alpha_are_run_as_configured(tmp_path):
-    """With 2.5e-4 among the quick scale's rates and 1.025 among its aspect
-    ratios, the dry run's paths and engine arguments carry exactly those
-    values (they ran as 3e-4 and 1.02 before)."""
+    """With 2.5e-4 among the quick scale's rates, 1.025 among its aspect
+    ratios and phi_J(1.02) configured as 0.6525, the dry run's paths and
+    engine arguments carry exactly those values (they ran as 3e-4, 1.02 and
+    0.652 before)."""
     import subprocess
     import sys
     from pathlib import Path
@@ -85,6 +86,7 @@ def test_a_configured_rate_and_alpha_are_run_as_configured(tmp_path):
     quick = config["scales"]["quick"]
     quick["gammadots"] = sorted(quick["gammadots"] + [2.5e-4])
     quick["alphas"] = quick["alphas"] + [1.025]
+    quick["phi_J"]["1.02"] = 0.6525
     path = tmp_path / "config.yaml"
     path.write_text(yaml.safe_dump(config))
     out = subprocess.run([sys.executable, "-m", "snakemake", "--snakefile",
@@ -96,4 +98,6 @@ def test_a_configured_rate_and_alpha_are_run_as_configured(tmp_path):
     assert any("--gammadot 2.5e-04" in line and "gammadot~2.5e-04/" in line
                for line in commands)
     assert any("--alpha 1.025" in line and "alpha~1.025/" in line for line in commands)
+    assert any("--alpha 1.02 --phi 0.6525" in line and "alpha~1.02/phi~0.6525/" in line
+               for line in commands)
     assert not any("gammadot~3e-04" in line or "--gammadot 3e-04" in line for line in commands)

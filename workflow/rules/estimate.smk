@@ -40,7 +40,7 @@ def estimated_phi_J(alpha):
             value = float(ds["phi_J_used"].values.reshape(-1)[0])
     if value is None:
         value = sorted(S["phi_scan"])[len(S["phi_scan"]) // 2]
-    return round(value, 3)
+    return value
 
 
 def figure_plan(figure):

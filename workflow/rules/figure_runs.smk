@@ -21,16 +21,17 @@ def spanning_rates():
 
 
 def phi_J_of(alpha):
-    """phi_J(alpha) rounded to the run grid (0.001): configured, or read from
-    the determination (a checkpoint, so the DAG is re-evaluated once known)."""
+    """phi_J(alpha) as the runs use it: configured (as configured, to the
+    last digit), or read from the determination (a checkpoint, so the DAG is
+    re-evaluated once known), there rounded to the run grid (0.001)."""
     value = configured_phi_J(alpha)
-    if value is None:
-        import xarray as xr
+    if value is not None:
+        return value
+    import xarray as xr
 
-        path = checkpoints.phi_J.get(scale=SCALE, alpha=fmt_alpha(alpha)).output[0]
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            value = float(ds["phi_J_used"].values.reshape(-1)[0])
-    return round(value, 3)
+    path = checkpoints.phi_J.get(scale=SCALE, alpha=fmt_alpha(alpha)).output[0]
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return float(ds["phi_J_used"].values.reshape(-1)[0])
 
 
 def phi_J_runs(alpha):
@@ -79,7 +80,7 @@ def scene_rates(alpha, phi, mu, N, gammadot):
         rates |= set(SWEEP_RATES)
     if standard_N and not capped:
         configured = configured_phi_J(alpha)
-        if configured is not None and near(phi, round(configured, 3)):
+        if configured is not None and near(phi, configured):
             rates |= set(RATES)
         fig9_common = near(phi, figure_spec.FIG9_COMMON_PHI)
         if any(near(alpha, a) for a in SWEPT_ALPHAS) and fig9_common:
