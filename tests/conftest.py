@@ -75,6 +75,6 @@ def compile_this_workers_share_of_the_variants(request):
 
     index, count = int(worker[2:]), int(os.environ["PYTEST_XDIST_WORKER_COUNT"])
     for fields in VARIANT_SCENES[index::count]:
-        scene = Scene(N=32, phi=0.6, gammadot=1e-2, seed=1, **fields)
+        scene = Scene(N=64, phi=0.62, gammadot=1e-2, seed=1, **fields)
         system = System(scene, initial_state(scene, relax_overlaps=False))
         measure.Sampler(scene).sample(system.compile_kernels())
