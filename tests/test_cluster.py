@@ -5,11 +5,11 @@ code (docs/cluster.md):
   through Snakemake's generic cluster executor with a fake submit command;
   the run file at the end is bit for bit that of the same run in one job;
   so is that of a run whose accuracy rules end it inside a segment;
-- editing analysis/ schedules fig 4's datasets and figure again, editing the
-  engine its runs (in a copy of the repository, with every output of fig 4
-  marked up to date by ``snakemake --touch``).
+- editing analysis/ schedules fig 4's datasets and figure again, a comment
+  in the engine or an edit of its command line nothing, a change of the
+  engine's code its runs (in a copy of the repository, with every output of
+  fig 4 marked up to date by ``snakemake --touch``).
 """
-import pytest
 import os
 import re
 import shutil
@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from engine import output
@@ -240,8 +241,16 @@ def test_code_changes_schedule_what_depends_on_them(tmp_path):
 
     accept()  # e.g. a change known to leave the results as they are
     assert "Nothing to be done" in dry_run()
+    # A comment in the engine, or any edit of its command line, is no code
+    # of the results (engine/sources.py): nothing to do.
+    with open(snakefile.parent / "engine" / "integrate.py", "a") as handle:
+        handle.write("# a comment in the engine\n")
     with open(snakefile.parent / "engine" / "cli.py", "a") as handle:
-        handle.write("# an edit of the engine\n")
+        handle.write("HELP_ONLY = 'an edit of the command line'\n")
+    assert "Nothing to be done" in dry_run()
+    # A change of the engine's code reruns every run.
+    with open(snakefile.parent / "engine" / "forces.py", "a") as handle:
+        handle.write("EXTRA_CONSTANT = 1.0\n")
     stdout = dry_run()
     counts = job_counts(stdout)
     assert counts.get("run") == job_counts(everything)["run"] > 0
