@@ -23,6 +23,7 @@ Tests: tests/test_cache.py (stamps and locators), tests/test_sources.py
 (what the digest ignores), tests/test_cache_determinism.py (same bits
 compiled or loaded).
 """
+import functools
 import os
 from pathlib import Path
 
@@ -51,7 +52,7 @@ class _DigestStamp:
         return super().from_function(py_func, py_file)
 
     def get_source_stamp(self):
-        return _DIGEST[0]
+        return _process_digest()
 
     def get_disambiguator(self):
         return "code"
@@ -76,15 +77,17 @@ class UserWideCacheLocator(_DigestStamp, _numba("UserWideCacheLocator")):
 
 
 LOCATORS = (UserProvidedCacheLocator, InTreeCacheLocator, UserWideCacheLocator)
-#: The digest, computed once per process (the sources do not change under a
-#: running process, and numba asks for the stamp once per kernel).
-_DIGEST = []
+
+
+@functools.lru_cache(maxsize=1)
+def _process_digest():
+    """The digest, once per process (the sources do not change under a
+    running process, and numba asks for the stamp once per kernel)."""
+    return sources_digest()
 
 
 def install():
     """Put the engine's locators first in numba's list (idempotent)."""
-    if not _DIGEST:
-        _DIGEST.append(sources_digest())
     classes = _numba("CacheImpl")._locator_classes
     for locator in reversed(LOCATORS):
         if locator not in classes:

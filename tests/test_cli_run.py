@@ -112,6 +112,7 @@ def test_max_wall_time_stops_with_resume_code_then_resume_completes(capsys, tmp_
         np.testing.assert_array_equal(ds[name].values, again[name].values)
 
 
+@pytest.mark.slow  # fresh engine processes
 def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
     """Kill a run with SIGKILL after its first checkpoint, at an arbitrary
     moment; running the same command again resumes from the checkpoint and
@@ -157,6 +158,7 @@ def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 
+@pytest.mark.slow  # fresh engine processes
 def test_sigterm_stops_cleanly_with_the_resume_code(tmp_path):
     """A cluster's SIGTERM before its time limit: checkpoint, exit 75."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
