@@ -30,7 +30,10 @@ from numba.core.lowering import Lower
 from numba.core.typed_passes import NativeLowering
 from numba.core.ir_utils import mk_unique_var
 from numba.core.typed_passes import InlineOverloads
+from numba.core.untyped_passes import IRProcessing
 from numba.extending import intrinsic
+
+from .pruning import LiteralFlagConstants
 
 
 def _fma_intrinsic(negate_product, negate_addend):
@@ -188,10 +191,13 @@ class FuseMultiplyAdd(FunctionPass):
 
 class EngineCompiler(CompilerBase):
     """numba's nopython pipeline with ``FuseMultiplyAdd`` after the inlining
-    of overloads (before the parallel loops are formed)."""
+    of overloads (before the parallel loops are formed), and the literal
+    flags as constants before numba's branch pruning
+    (``engine.pruning.LiteralFlagConstants``)."""
 
     def define_pipelines(self):
         pipeline = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pipeline.add_pass_after(LiteralFlagConstants, IRProcessing)
         pipeline.add_pass_after(FuseMultiplyAdd, InlineOverloads)
         self.adapt(pipeline)
         pipeline.finalize()
