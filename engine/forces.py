@@ -268,7 +268,7 @@ def block_plan(first, partner, n, blocks):
     return bounds, crossing
 
 
-@kernel(parallel=True)
+@kernel(error_model="numpy")
 def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
     """``cross_block_pair_forces`` for share ``share`` of the ``shares``
     (one per block of ``scratch.bounds``): the runs ``share, share + shares,
@@ -326,13 +326,14 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
     ``j`` written (``scratch.pair_*``). Other pairs are left as they were.
     Returns the number of contact-solver iterations (0 for spheres)."""
     iterations = 0
-    for share in nb.prange(scratch.bounds.shape[0] - 1):
+    for task in nb.prange(scratch.bounds.shape[0] - 1):
+        share = np.uint64(task)  # one compiled callee (see sum_pair_forces)
         iterations += _crossing_pair_share(share, pairs, config, bodies, params, scratch,
                                            spheroid, capped)
     return iterations
 
 
-@kernel(noinline=True)
+@kernel(noinline=True, error_model="numpy")
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
     the comment above), into ``config.force`` and ``config.torque``: the
@@ -487,7 +488,13 @@ def sum_pair_forces(pairs, config, bodies, params, scratch, spheroid, capped):
     ``cross_block_pair_forces`` with the same ``scratch``. Returns the solver
     iterations of the pairs within blocks."""
     iterations = 0
-    for block in nb.prange(scratch.bounds.shape[0] - 1):
+    for task in nb.prange(scratch.bounds.shape[0] - 1):
+        # The loop index is an int64 where numba types this kernel and a
+        # uint64 in the parallel loop's body, which numba types again: a
+        # callee given the raw index is compiled twice, once for each. The
+        # callee is compiled for the uint64, with the loop body's error model
+        # (engine.jit), as numba compiled the copy that ran before.
+        block = np.uint64(task)
         iterations += block_forces(block, pairs, config, bodies, params, scratch,
                                    spheroid, capped)
     return iterations

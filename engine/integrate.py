@@ -149,7 +149,7 @@ def predict_spin(i, q, spin, spin_rate, dt, spin_end, omega_p):
 # are those of ``scratch`` (``advance``); ``scratch.bounds`` the blocks.
 
 
-@kernel(noinline=True)
+@kernel(noinline=True, error_model="numpy")
 def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
     """Euler predictor into ``predicted``. For spheroids stores, per
     particle, the body-frame angular velocity and its rate and the quaternion
@@ -198,7 +198,7 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
                 omega_p[i, d] = omega[i, d] + dt * torque[i, d] * inv_i
 
 
-@kernel(noinline=True)
+@kernel(noinline=True, error_model="numpy")
 def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, spheroid):
     """Trapezoidal corrector from the start and predicted derivatives; the
     symmetry axes of the new orientations. Writes the largest squared
@@ -253,7 +253,7 @@ def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, sphe
     scratch.block_displacement[block] = largest
 
 
-@kernel(noinline=True)
+@kernel(noinline=True, error_model="numpy")
 def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
                       spheroid):
     """Half kick, drift, and the predicted velocities at the end of the step
@@ -304,7 +304,7 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
     scratch.block_displacement[block] = largest
 
 
-@kernel(noinline=True)
+@kernel(noinline=True, error_model="numpy")
 def verlet_second_half(block, now, bodies, params, scratch, spheroid):
     """Second half kick with the forces at the end of the step (in
     ``now.force`` and ``now.torque``)."""
@@ -339,54 +339,49 @@ def verlet_second_half(block, now, bodies, params, scratch, spheroid):
 
 
 # -- The parallel loops of a step: one task per block -----------------------------
+#
+# All four are one kernel, ``_block_pass``, told by ``stage`` which loop to
+# run: numba compiles each parallel loop into three libraries of its own (the
+# loop body, its gufunc wrapper and the thread launcher), each holding a copy
+# of the force pass ``block_forces`` that LLVM optimises and translates to
+# machine code anew, so four kernels cost four times that (docs/testing.md,
+# "What the fast tier costs"). Choosing the stage costs one branch per block.
+
+#: Heun, first half: each block's forces at the start of the step (``now``),
+#: then its predictor (``heun_predict``).
+FORCES_THEN_PREDICT = 0
+#: Heun, second half: each block's forces at the predicted state, then its
+#: corrector (``heun_correct``).
+FORCES_THEN_CORRECT = 1
+#: Velocity Verlet, first half (``verlet_first_half``).
+VERLET_DRIFT = 2
+#: Velocity Verlet, second half: each block's forces at the new positions with
+#: the predicted velocities (``predicted``), then its second half kick.
+FORCES_THEN_KICK = 3
 
 
 @kernel(parallel=True)
-def _forces_then_predict(pairs, now, predicted, bodies, params, scratch, spheroid,
-                         capped):
-    """Heun, first half: each block's forces at the start of the step, then
-    its predictor. Returns solver iterations."""
+def _block_pass(stage, pairs, now, predicted, bodies, params, scratch, spheroid, capped):
+    """One parallel loop of a step (``stage``, above), one task per block of
+    ``scratch.bounds``. Returns solver iterations."""
     iterations = 0
-    for block in nb.prange(scratch.bounds.shape[0] - 1):
-        iterations += block_forces(block, pairs, now, bodies, params, scratch, spheroid,
-                                   capped)
-        heun_predict(block, now, predicted, bodies, params, scratch, spheroid)
-    return iterations
-
-
-@kernel(parallel=True)
-def _forces_then_correct(pairs, now, predicted, bodies, params, scratch, spheroid,
-                         capped):
-    """Heun, second half: each block's forces at the predicted state, then
-    its corrector (``heun_correct``). Returns solver iterations."""
-    iterations = 0
-    for block in nb.prange(scratch.bounds.shape[0] - 1):
-        iterations += block_forces(block, pairs, predicted, bodies, params, scratch,
-                                   spheroid, capped)
-        heun_correct(block, now, predicted, bodies, params, scratch, pairs.build_pos,
-                     spheroid)
-    return iterations
-
-
-@kernel(parallel=True)
-def _verlet_drift(pairs, now, predicted, bodies, params, scratch, spheroid):
-    """Velocity Verlet, first half, block by block (``verlet_first_half``)."""
-    for block in nb.prange(scratch.bounds.shape[0] - 1):
-        verlet_first_half(block, now, predicted, bodies, params, scratch, pairs.build_pos,
-                          spheroid)
-
-
-@kernel(parallel=True)
-def _forces_then_kick(pairs, now, predicted, bodies, params, scratch, spheroid,
-                      capped):
-    """Velocity Verlet, second half: each block's forces at the new positions
-    with the predicted velocities (``predicted``), then its second half
-    kick."""
-    iterations = 0
-    for block in nb.prange(scratch.bounds.shape[0] - 1):
-        iterations += block_forces(block, pairs, predicted, bodies, params, scratch,
-                                   spheroid, capped)
-        verlet_second_half(block, now, bodies, params, scratch, spheroid)
+    for task in nb.prange(scratch.bounds.shape[0] - 1):
+        block = np.uint64(task)  # one compiled callee (see forces.sum_pair_forces)
+        if stage == VERLET_DRIFT:
+            verlet_first_half(block, now, predicted, bodies, params, scratch,
+                              pairs.build_pos, spheroid)
+        elif stage == FORCES_THEN_PREDICT:
+            iterations += block_forces(block, pairs, now, bodies, params, scratch,
+                                       spheroid, capped)
+            heun_predict(block, now, predicted, bodies, params, scratch, spheroid)
+        else:
+            iterations += block_forces(block, pairs, predicted, bodies, params, scratch,
+                                       spheroid, capped)
+            if stage == FORCES_THEN_CORRECT:
+                heun_correct(block, now, predicted, bodies, params, scratch,
+                             pairs.build_pos, spheroid)
+            else:
+                verlet_second_half(block, now, bodies, params, scratch, spheroid)
     return iterations
 
 
@@ -513,30 +508,37 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
             # velocities, into the arrays the next step starts from.
             second = Configuration(pos, scratch.vel_p, scratch.omega_p, quat, axis,
                                    force, torque, offset_next, strain_next)
-        if pipelined and heun:
-            iterations += _pipelined_heun_step(pairs, start, second, bodies, params,
-                                               scratch, spheroid, capped)
-        elif pipelined:
-            iterations += _pipelined_verlet_step(pairs, start, second, bodies, params,
-                                                 scratch, spheroid, capped)
-        elif heun:
-            if crossed:
-                iterations += cross_block_pair_forces(pairs, start, bodies, params,
-                                                      scratch, spheroid, capped)
-            iterations += _forces_then_predict(pairs, start, second, bodies, params,
-                                               scratch, spheroid, capped)
-            if crossed:
-                iterations += cross_block_pair_forces(pairs, second, bodies, params,
-                                                      scratch, spheroid, capped)
-            iterations += _forces_then_correct(pairs, start, second, bodies, params,
-                                               scratch, spheroid, capped)
+        # ``heun`` decides the branch before typing (``engine.pruning``), so
+        # each variant compiles only its own scheme's step; a stage is passed
+        # as an ``int64`` (a constant would be typed as a literal, and
+        # ``_block_pass`` compiled once per stage).
+        if heun:
+            if pipelined:
+                iterations += _pipelined_heun_step(pairs, start, second, bodies, params,
+                                                   scratch, spheroid, capped)
+            else:
+                if crossed:
+                    iterations += cross_block_pair_forces(pairs, start, bodies, params,
+                                                          scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_PREDICT), pairs, start, second,
+                                          bodies, params, scratch, spheroid, capped)
+                if crossed:
+                    iterations += cross_block_pair_forces(pairs, second, bodies, params,
+                                                          scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_CORRECT), pairs, start, second,
+                                          bodies, params, scratch, spheroid, capped)
         else:
-            _verlet_drift(pairs, start, second, bodies, params, scratch, spheroid)
-            if crossed:
-                iterations += cross_block_pair_forces(pairs, second, bodies, params,
-                                                      scratch, spheroid, capped)
-            iterations += _forces_then_kick(pairs, start, second, bodies, params,
-                                            scratch, spheroid, capped)
+            if pipelined:
+                iterations += _pipelined_verlet_step(pairs, start, second, bodies, params,
+                                                     scratch, spheroid, capped)
+            else:
+                _block_pass(np.int64(VERLET_DRIFT), pairs, start, second, bodies, params,
+                            scratch, spheroid, capped)
+                if crossed:
+                    iterations += cross_block_pair_forces(pairs, second, bodies, params,
+                                                          scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_KICK), pairs, start, second,
+                                          bodies, params, scratch, spheroid, capped)
         offset = offset_next
         strain_since_build = strain_next
         displacement = np.sqrt(block_displacement.max())

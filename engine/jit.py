@@ -25,7 +25,12 @@ a kernel with plain ``numba.njit`` or a ``fastmath`` option.
 Use it as ``@kernel``, or with numba options, ``@kernel(parallel=True)`` or
 ``@kernel(inline="always")``. ``@kernel(noinline=True)`` marks a serial
 kernel that a parallel loop calls per block: LLVM keeps it a function of its
-own (``engine.fusion.NoInlineEngineCompiler`` says why).
+own (``engine.fusion.NoInlineEngineCompiler`` says why). Give such a kernel
+``error_model="numpy"`` too (no check of each division for zero: the model
+numba compiles a parallel loop's body with) and call it with the loop's
+index as ``np.uint64(task)``: it is then compiled once, and as the machine
+code numba would have compiled for it inside the loop body (docs/engine.md,
+"Compile time: what the kernels' layout costs").
 """
 import numba as nb
 

@@ -81,6 +81,57 @@ Q_KINETIC_ENERGY = 15
 PARTICLE_COLUMNS = 16
 
 
+@kernel(noinline=True, error_model="numpy")
+def _pair_row(i, pairs, config, bodies, params, rows, spheroid, capped, stress, contacts,
+              energy):
+    """Row ``i`` of ``pair_rows``: the sums over the listed pairs of first
+    member ``i``, into ``rows[i]``."""
+    row_start, first, partner, pair_lam = pairs.row_start, pairs.first, pairs.partner, pairs.lam
+    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
+                                     config.offset)
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    k_e = params.k_e
+    shear_velocity = params.gammadot * params.box_length
+    for c in range(PAIR_COLUMNS):
+        rows[i, c] = 0.0
+    for k in range(row_start[i], row_start[i + 1]):
+        geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                pair_lam, params, offset, spheroid)
+        (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = geometry
+        if delta >= 1.0:
+            continue
+        j = partner[k]
+        if energy:
+            rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
+        if stress or contacts:
+            tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega,
+                                                      shear_velocity)
+            elastic = -k_e * (1.0 - delta)
+            dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz),
+                                           elastic, params, capped)
+            if stress:
+                fx = elastic * gx + dx
+                fy = elastic * gy + dy
+                fz = elastic * gz + dz
+                # (r_i - r_j) = -r
+                rows[i, P_VIRIAL + 0] -= rx * fx
+                rows[i, P_VIRIAL + 1] -= rx * fy
+                rows[i, P_VIRIAL + 2] -= rx * fz
+                rows[i, P_VIRIAL + 3] -= ry * fx
+                rows[i, P_VIRIAL + 4] -= ry * fy
+                rows[i, P_VIRIAL + 5] -= ry * fz
+                rows[i, P_VIRIAL + 6] -= rz * fx
+                rows[i, P_VIRIAL + 7] -= rz * fy
+                rows[i, P_VIRIAL + 8] -= rz * fz
+            if contacts:
+                rows[i, P_CONTACTS] += 1.0
+                rows[i, P_VT2] += tx * tx + ty * ty + tz * tz
+                rows[i, P_VTR] += tx * qx + ty * qy + tz * qz
+                rows[i, P_VR2] += qx * qx + qy * qy + qz * qz
+                rows[i, P_DISSIPATION] -= (dx * (tx + qx) + dy * (ty + qy)
+                                           + dz * (tz + qz))
+
+
 @kernel(parallel=True)
 def pair_rows(pairs, config, bodies, params, rows, spheroid, capped, stress, contacts,
               energy):
@@ -89,54 +140,17 @@ def pair_rows(pairs, config, bodies, params, rows, spheroid, capped, stress, con
     (``engine.records``); ``pairs.lam`` is updated (pass a copy).
 
     The flags are numba literals (call through ``engine.specialise.call``):
-    one compiled variant per combination, unused branches removed."""
+    one compiled variant per combination, unused branches removed.
+
+    The parallel loop only calls ``_pair_row``: numba types the body of a
+    parallel loop twice, and compiles it into three libraries of its own, so
+    a small body keeps the compilation short; the index goes as a ``uint64``
+    so that ``_pair_row`` is compiled once (``engine.jit``)."""
     spheroid, capped = literally(spheroid), literally(capped)
     stress, contacts, energy = literally(stress), literally(contacts), literally(energy)
-    row_start, first, partner, pair_lam = pairs.row_start, pairs.first, pairs.partner, pairs.lam
-    pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
-                                     config.offset)
-    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
-    k_e = params.k_e
-    shear_velocity = params.gammadot * params.box_length
-    for i in nb.prange(row_start.shape[0] - 1):
-        for c in range(PAIR_COLUMNS):
-            rows[i, c] = 0.0
-        for k in range(row_start[i], row_start[i + 1]):
-            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                                    pair_lam, params, offset, spheroid)
-            (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, _) = geometry
-            if delta >= 1.0:
-                continue
-            j = partner[k]
-            if energy:
-                rows[i, P_ELASTIC] += 0.5 * k_e * (1.0 - delta) ** 2
-            if stress or contacts:
-                tx, ty, tz, qx, qy, qz = contact_velocity(i, j, geometry, vel, omega,
-                                                          shear_velocity)
-                elastic = -k_e * (1.0 - delta)
-                dx, dy, dz = dissipative_force((tx + qx, ty + qy, tz + qz), (gx, gy, gz),
-                                               elastic, params, capped)
-                if stress:
-                    fx = elastic * gx + dx
-                    fy = elastic * gy + dy
-                    fz = elastic * gz + dz
-                    # (r_i - r_j) = -r
-                    rows[i, P_VIRIAL + 0] -= rx * fx
-                    rows[i, P_VIRIAL + 1] -= rx * fy
-                    rows[i, P_VIRIAL + 2] -= rx * fz
-                    rows[i, P_VIRIAL + 3] -= ry * fx
-                    rows[i, P_VIRIAL + 4] -= ry * fy
-                    rows[i, P_VIRIAL + 5] -= ry * fz
-                    rows[i, P_VIRIAL + 6] -= rz * fx
-                    rows[i, P_VIRIAL + 7] -= rz * fy
-                    rows[i, P_VIRIAL + 8] -= rz * fz
-                if contacts:
-                    rows[i, P_CONTACTS] += 1.0
-                    rows[i, P_VT2] += tx * tx + ty * ty + tz * tz
-                    rows[i, P_VTR] += tx * qx + ty * qy + tz * qz
-                    rows[i, P_VR2] += qx * qx + qy * qy + qz * qz
-                    rows[i, P_DISSIPATION] -= (dx * (tx + qx) + dy * (ty + qy)
-                                               + dz * (tz + qz))
+    for task in nb.prange(pairs.row_start.shape[0] - 1):
+        _pair_row(np.uint64(task), pairs, config, bodies, params, rows, spheroid, capped,
+                  stress, contacts, energy)
 
 
 

@@ -22,9 +22,10 @@ ENGINE = Path(__file__).resolve().parents[1] / "engine"
 FLAGS = {"spheroid", "capped", "heun", "stress", "velocity", "contacts", "energy"}
 
 #: The most arguments a kernel may take besides the flags (records hold the
-#: data), and in all (``measure.pair_rows``: five flags).
+#: data), and in all (``measure._pair_row``: five flags, and the row index
+#: besides the ten of ``measure.pair_rows``, whose parallel loop calls it).
 MAX_DATA_ARGUMENTS = 8
-MAX_ARGUMENTS = 10
+MAX_ARGUMENTS = 11
 
 #: Inline scalar functions of the contact geometry (docs/model.md, section 3):
 #: they take the components of vectors and semi-axes one by one, as the
