@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pytest
 
+from engine import specialise
 from engine.contact import sphere_contact, spheroid_contact
 from engine.forces import cross_block_pair_forces, screen_pairs, sum_pair_forces
 from engine.records import Bodies, Configuration, PairList, Params, new_scratch
@@ -148,8 +149,9 @@ class Pair:
             first, partner, self.pos, self.vel, self.omega, np.array([self.ui, self.uj]),
             np.array([self.ai, self.aj]), np.array([self.bi, self.bj]), pair_lam, box,
             offset, gammadot, k_d, mu)
-        iterations = cross_block_pair_forces(pairs, config, bodies, params, scratch,
-                                             self.spheroid, capped)
+        # Through the variant the engine runs (the flags as literals).
+        iterations = specialise.call(cross_block_pair_forces, pairs, config, bodies, params,
+                                     scratch, bool(self.spheroid), bool(capped))
         return (scratch.pair_force[0], scratch.pair_torque_i[0], scratch.pair_torque_j[0],
                 pair_lam[0], iterations)
 
@@ -240,7 +242,8 @@ def run_cluster(c, first, partner, mu=math.inf, capped=False):
     pairs, config, bodies, params, scratch = records(
         first, partner, c["pos"], c["vel"], c["omega"], c["axis"], c["a"], c["b"],
         np.full(n, 0.5), mu=mu)
-    cross_block_pair_forces(pairs, config, bodies, params, scratch, True, capped)
+    specialise.call(cross_block_pair_forces, pairs, config, bodies, params, scratch, True,
+                    bool(capped))
     return scratch.pair_force, scratch.pair_torque_i, scratch.pair_torque_j, scratch.touching
 
 
@@ -276,7 +279,7 @@ def test_pair_balance(capped):
         np.full(len(c["first"]), 0.5), mu=mu, bounds=np.arange(count + 1), candidates=True)
     scratch = scratch._replace(touching=touching, pair_force=force, pair_torque_i=torque_i,
                                pair_torque_j=torque_j)
-    sum_pair_forces(pairs, config, bodies, params, scratch, True, capped)
+    specialise.call(sum_pair_forces, pairs, config, bodies, params, scratch, True, bool(capped))
     total_force, total_torque = config.force, config.torque
     big = np.abs(force).max()
     assert np.allclose(total_force.sum(axis=0), 0.0, rtol=0, atol=1e-13 * big * count)

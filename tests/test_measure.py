@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from engine import Scene, System
-from engine import measure
+from engine import measure, specialise
 from engine.forces import cross_block_pair_forces
 from engine.records import new_scratch
 from engine.integrate import symmetry_axes
@@ -110,9 +110,9 @@ def test_spheroid_sample_matches_engine_pair_forces():
     # every pair listed as crossing two blocks: its terms are stored
     scratch = new_scratch(scene.N, npairs, np.array([0, scene.N // 2, scene.N]),
                           np.arange(npairs), False, True)
-    cross_block_pair_forces(system._pairs(system.pair_lam.copy()),
-                            system._configuration()._replace(axis=axis), system._bodies,
-                            system._params, scratch, True, False)
+    specialise.call(cross_block_pair_forces, system._pairs(system.pair_lam.copy()),
+                    system._configuration()._replace(axis=axis), system._bodies,
+                    system._params, scratch, True, False)
     virial = np.zeros((3, 3))
     for k in range(npairs):
         r, _ = _minimum_image(system.pos, system._first[k], system.partner[k],
