@@ -52,12 +52,20 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_line(f"written to {path}")
 
 
-#: The compiled variants of a step (``system.variant_of``): shape, cap and
+#: The compiled variants of a step (``system.variant_of``: shape, cap and
 #: integrator, each a literal flag and so one compilation of ``advance``,
-#: ``evaluate_forces`` and the measurements (docs/engine.md).
-VARIANT_SCENES = [dict(alpha=alpha, mu=mu, integrator=integrator)
-                  for integrator in ("heun", "verlet")
-                  for alpha, mu in ((1.0, math.inf), (1.5, math.inf), (1.5, 0.1), (1.0, 0.1))]
+#: ``evaluate_forces`` and the measurements; docs/engine.md) that the fast
+#: tier's tests run: spheres and spheroids with Heun and Verlet, capped
+#: spheroids with Heun (no fast test steps capped spheres or a capped Verlet
+#: scene; a test that does compiles its variant itself). Ordered so that each
+#: worker's share (every second entry) holds both schemes of a shape and
+#: cap, whose kernels are largely shared: a worker then compiles them once,
+#: rather than both workers at once before either has cached them.
+VARIANT_SCENES = [dict(alpha=1.0, mu=math.inf, integrator="heun"),
+                  dict(alpha=1.5, mu=math.inf, integrator="heun"),
+                  dict(alpha=1.0, mu=math.inf, integrator="verlet"),
+                  dict(alpha=1.5, mu=math.inf, integrator="verlet"),
+                  dict(alpha=1.5, mu=0.1, integrator="heun")]
 
 
 @pytest.fixture(scope="session", autouse=True)
