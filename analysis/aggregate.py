@@ -18,8 +18,10 @@ runs of a set are held two ways:
   table, in the order of the grid.
 
 Runs whose summary lacks a variable (a group that was not measured) get NaN
-there. Two run files of the same scene are an error (the grid has one cell
-per scene). Every file written here carries the CF attributes ``source``
+there. Runs of the same scene with different seeds are independent replicas:
+the table holds their ensemble (``aggregate``; analysis/replicas.py), with
+each replica's values along a further dimension ``replica``. Two run files of
+the same scene and seed are an error. Every file written here carries the CF attributes ``source``
 (what made it) and ``history`` (when, and the command), ``stamp``.
 """
 import datetime
@@ -28,6 +30,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from . import replicas
 
 SCENE_COORDINATES = ("alpha", "phi", "gammadot", "mu", "N")
 #: CF ``units`` and ``long_name`` of the scene coordinates (docs/model.md, section 2).
@@ -94,7 +98,13 @@ def summary_names(ds):
 
 
 def aggregate(paths):
-    """The run files ``paths`` as one table (an ``xarray.Dataset`` along ``run``)."""
+    """The run files ``paths`` as one table (an ``xarray.Dataset`` along
+    ``run``), one entry per scene. Independent replicas of a scene (runs of
+    the same scene with different seeds) become one entry: their ensemble
+    mean and its error (``analysis.replicas``), with each replica's value and
+    own error as ``Q_replicas`` and ``Q_err_replicas`` along ``replica`` (in
+    the order of their seeds), their count as ``replicas``, the wall time and
+    steps of all of them, and the run files joined by "; "."""
     import xarray as xr
 
     runs = [(open_dataset(path), str(path)) for path in dict.fromkeys(str(p) for p in paths)]
@@ -105,47 +115,104 @@ def aggregate(paths):
                 names.append(name)
                 meta[name] = dict(ds[name].attrs)
                 meta[f"{name}_err"] = dict(ds[f"{name}_err"].attrs)
+    for key in SCENE_COORDINATES:
+        missing = next((p for ds, p in runs if key not in ds.attrs), None)
+        if missing is not None:
+            raise AggregationError(f"aggregate: {missing} has no attribute {key}")
+    groups = _replica_groups(runs)
+    most = max(len(group) for group in groups)
     variables = {}
     for name in names:
-        for key in (name, f"{name}_err"):
-            values = [float(ds[key].values) if key in ds else np.nan for ds, _ in runs]
-            variables[key] = xr.Variable(("run",), np.array(values), meta[key])
-    coords = {}
-    for key in SCENE_COORDINATES:
-        try:
-            values = [ds.attrs[key] for ds, _ in runs]
-        except KeyError:
-            missing = next(p for ds, p in runs if key not in ds.attrs)
-            raise AggregationError(f"aggregate: {missing} has no attribute {key}") from None
-        coords[key] = xr.Variable(("run",), np.array(values, dtype=np.int64 if key == "N"
-                                                     else float), COORDINATE_ATTRIBUTES[key])
-    _check_one_run_per_scene(coords, [p for _, p in runs])
+        estimates = [_ensemble(group, name) for group in groups]
+        variables[name] = xr.Variable(("run",), np.array([e[0] for e in estimates]), meta[name])
+        variables[f"{name}_err"] = xr.Variable(("run",), np.array([e[1] for e in estimates]),
+                                               meta[f"{name}_err"])
+        if most > 1:
+            for key, what in ((name, "value"), (f"{name}_err", "own error")):
+                table = np.full((len(groups), most), np.nan)
+                for row, group in enumerate(groups):
+                    table[row, :len(group)] = [_scalar(ds, key) for ds, _ in group]
+                variables[f"{key}_replicas"] = xr.Variable(
+                    ("run", "replica"), table,
+                    {"long_name": f"{what} of {name} in each replica (in the order of their "
+                                  "seeds)"})
+    first = [group[0][0] for group in groups]
+    coords = {key: xr.Variable(("run",), np.array([ds.attrs[key] for ds in first],
+                                                  dtype=np.int64 if key == "N" else float),
+                               COORDINATE_ATTRIBUTES[key])
+              for key in SCENE_COORDINATES}
     for key, (units, long_name) in PROVENANCE.items():
-        values = [ds.attrs.get(key, "") for ds, _ in runs]
+        values = [_provenance(group, key) for group in groups]
         attrs = {"long_name": long_name, **({"units": units} if units else {})}
         if all(isinstance(v, (int, float, np.number)) for v in values):
             variables[key] = xr.Variable(("run",), np.array(values, dtype=float), attrs)
         else:
             variables[key] = xr.Variable(("run",), np.array([str(v) for v in values],
                                                             dtype=object), attrs)
-    variables[SOURCE_FILE] = xr.Variable(("run",), np.array([p for _, p in runs], dtype=object),
-                                         {"long_name": "run file the values come from"})
+    variables[SOURCE_FILE] = xr.Variable(
+        ("run",), np.array(["; ".join(p for _, p in group) for group in groups], dtype=object),
+        {"long_name": "run file the values come from (the replicas' files, joined by '; ')"})
+    if most > 1:
+        variables[REPLICAS] = xr.Variable(("run",), np.array([len(g) for g in groups]),
+                                          {"long_name": "independent replicas averaged"})
     out = xr.Dataset(variables, coords=coords)
     out.attrs["title"] = "shearjam: summary values of all runs of a set"
     out.attrs["runs"] = len(runs)
     return out
 
 
-def _check_one_run_per_scene(coords, paths):
-    seen = {}
-    for k, path in enumerate(paths):
-        scene = tuple(coords[key].values[k].item() for key in SCENE_COORDINATES)
-        if scene in seen:
-            described = ", ".join(f"{key} {value:g}" for key, value in
-                                  zip(SCENE_COORDINATES, scene))
-            raise AggregationError(f"aggregate: {seen[scene]} and {path} are runs of the same "
-                                   f"scene ({described}); a set holds one run per scene")
-        seen[scene] = path
+#: The table's variable counting the replicas of each scene (only in a set
+#: with replicas).
+REPLICAS = "replicas"
+#: Provenance that adds up over the replicas of a scene (the ensemble's cost).
+SUMMED_PROVENANCE = ("wall_time", "steps")
+
+
+def _scalar(ds, key):
+    return float(ds[key].values) if key in ds else np.nan
+
+
+def _replica_groups(runs):
+    """The runs grouped by scene, each group in the order of its seeds;
+    ``AggregationError`` for two runs of one scene with the same seed."""
+    groups = {}
+    for ds, path in runs:
+        scene = tuple(float(ds.attrs[key]) for key in SCENE_COORDINATES)
+        groups.setdefault(scene, []).append((ds, path))
+    for scene, group in groups.items():
+        group.sort(key=lambda run: float(run[0].attrs.get("seed", 0)))
+        seeds = [run[0].attrs.get("seed") for run in group]
+        for k in range(1, len(group)):
+            if seeds[k] == seeds[k - 1]:
+                described = ", ".join(f"{key} {value:g}" for key, value in
+                                      zip(SCENE_COORDINATES, scene))
+                raise AggregationError(
+                    f"aggregate: {group[k - 1][1]} and {group[k][1]} are runs of the same "
+                    f"scene ({described}) with the same seed; a set holds one run per scene "
+                    "and seed")
+    return list(groups.values())
+
+
+def _ensemble(group, name):
+    """``(value, error)`` of summary ``name`` over a scene's replicas."""
+    if len(group) == 1:
+        ds = group[0][0]
+        return _scalar(ds, name), _scalar(ds, f"{name}_err")
+    # The blocks of a replica's error analysis: its samples over the block
+    # length recorded with the value (engine.output).
+    blocks = [int(ds.attrs.get("samples", 0)) // max(1, int(ds[name].attrs.get("block_size", 1)))
+              if name in ds else 0 for ds, _ in group]
+    mean, error, _ = replicas.ensemble([_scalar(ds, name) for ds, _ in group],
+                                       [_scalar(ds, f"{name}_err") for ds, _ in group], blocks)
+    return mean, error
+
+
+def _provenance(group, key):
+    values = [ds.attrs.get(key, "") for ds, _ in group]
+    if key in SUMMED_PROVENANCE and len(group) > 1 and all(
+            isinstance(v, (int, float, np.number)) for v in values):
+        return sum(values)
+    return values[0]
 
 
 def gridded(table):
@@ -161,6 +228,7 @@ def gridded(table):
 
 def _unstack(table):
     grid = table.set_index(run=list(SCENE_COORDINATES)).unstack("run")
+    grid = grid.transpose(*SCENE_COORDINATES, ...)   # the replica dimension last
     for name, var in grid.data_vars.items():
         if var.dtype == object:  # strings: '' rather than NaN in the empty cells
             grid[name] = var.fillna("")
@@ -272,5 +340,5 @@ def to_grid(ds):
     """The numeric summary values of a table of runs on the grid over
     ``alpha, phi, gammadot, mu, N``, for fits along ``gammadot``."""
     numeric = [name for name, var in ds.data_vars.items()
-               if var.dtype.kind == "f" and name not in PROVENANCE]
+               if var.dtype.kind == "f" and name not in PROVENANCE and "replica" not in var.dims]
     return _unstack(ds[numeric])

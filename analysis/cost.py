@@ -303,20 +303,28 @@ def _estimate_row(target, runs, speed):
             "cpu_hours": seconds / 3600, "longest_run_hours": longest / 3600}
 
 
-def format_estimate(table, scale, speed, assumptions=()):
-    """The estimate as text (what ``snakemake estimate`` prints)."""
+def format_estimate(table, scale, speed, assumptions=(), critical_days=None):
+    """The estimate as text (what ``snakemake estimate`` prints).
+    ``critical_days``: target -> the critical path of its runs in days
+    (plan.schedule), a column where given."""
+    critical_days = critical_days or {}
     lines = [f"Expected CPU time of scale '{scale}' (one thread per run; "
              f"from measured engine speeds, nothing run):", ""]
     width = max(len(str(t)) for t in table["target"])
     lines.append(f"{'target':<{width}}  {'runs':>6}  {'particle-steps':>14}  "
-                 f"{'CPU hours':>10}  {'longest run (h)':>15}")
+                 f"{'CPU hours':>10}  {'longest run (h)':>15}  {'critical path (d)':>17}")
     for row in table.itertuples():
         if row.target == "total":
-            lines.append("-" * (width + 55))
+            lines.append("-" * (width + 74))
+        days = critical_days.get(row.target)
+        days = "" if days is None else f"{days:.3g}"
         lines.append(f"{row.target:<{width}}  {row.runs:>6d}  {row.particle_steps:>14.3e}  "
-                     f"{row.cpu_hours:>10.4g}  {row.longest_run_hours:>15.3g}")
+                     f"{row.cpu_hours:>10.4g}  {row.longest_run_hours:>15.3g}  {days:>17}")
     lines.append("")
-    lines.append("Runs shared by several targets count once in the total.")
+    lines.append("Runs shared by several targets count once in the total. The critical "
+                 "path: the longest chain of runs that wait for one another (each starts "
+                 "from the next higher rate's steady state, a ladder at a phi_J still to be "
+                 "determined waits for its scan), one thread a run.")
     lines.append("Speeds (particle-steps per second): " + ", ".join(
         f"alpha {a:g} {i} N {n} {s:.3g}" for a, i, s, n in speed.rows)
         + (f" (measured: {speed.source.get('machine', '?')})" if speed.source else ""))

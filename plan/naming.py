@@ -14,6 +14,7 @@ Tests: tests/test_naming.py (round trip of random values, the short forms,
 refusals, the wildcard patterns).
 """
 import math
+import re
 
 #: Regular expressions of the canonical texts (Snakemake's wildcard
 #: constraints): the shortest form first, then only as many further digits as
@@ -24,6 +25,9 @@ PHI_PATTERN = r"0\.[0-9]{3}([0-9]*[1-9])?"
 RATE_PATTERN = r"[1-9](\.[0-9]*[1-9])?e[-+][0-9]{2,3}"
 MU_PATTERN = r"inf|[0-9]+(\.[0-9]*[1-9])?(e[-+][0-9]{2,3})?"
 NUMBER_PATTERN = r"[0-9]+(\.[0-9]*[1-9])?(e[-+][0-9]{2,3})?"
+#: A replica's suffix of a run's name: empty for replica 0 (so a scale without
+#: replicas keeps its paths), ``.replica~k`` for k >= 1.
+REPLICA_PATTERN = r"(\.replica~[1-9][0-9]*)?"
 
 
 class NamingError(ValueError):
@@ -101,6 +105,22 @@ def mu_text(mu):
     if math.isinf(float(mu)) and float(mu) > 0:
         return "inf"
     return general(mu, "mu")
+
+
+def replica_text(replica):
+    """A replica's suffix: ``""`` for replica 0, ``".replica~2"`` for 2."""
+    if isinstance(replica, bool) or not isinstance(replica, int) or replica < 0:
+        raise NamingError(f"replica = {replica!r}: a replica is a whole number >= 0")
+    return f".replica~{replica}" if replica else ""
+
+
+def replica_index(text):
+    """The replica a suffix names (``""`` is replica 0)."""
+    if text == "":
+        return 0
+    if re.fullmatch(REPLICA_PATTERN, text) is None:
+        raise NamingError(f"{text!r} is not a replica's name (.replica~k, k >= 1)")
+    return int(text[len(".replica~"):])
 
 
 def read(text):

@@ -23,15 +23,17 @@ def pressure(alpha, phi, gammadot, mu, N):
     return alpha + 10 * phi + math.log10(gammadot) + (0 if math.isinf(mu) else 100) + N / 1e4
 
 
-def fake_run(path, scene, seed=1):
+def fake_run(path, scene, seed=1, shift=0.0):
     """A run file as the engine writes it (``engine.output.build_dataset``),
-    with one summary value and no time series."""
+    with one summary value (``pressure`` + ``shift``, error 0.01 from blocks
+    of 4 of 100 samples) and no time series."""
     attrs = dict(zip(SCENE_COORDINATES, scene))
     attrs.update(seed=seed, code_version="test", numba_version="x", wall_time=1.5,
-                 created="2026-12-15T00:00:00+00:00", command="python -m engine run test")
+                 samples=100, created="2026-12-15T00:00:00+00:00",
+                 command="python -m engine run test")
     final = {"pos": np.zeros((2, 3)), "vel": np.zeros((2, 3)), "omega": np.zeros((2, 3)),
              "quat": np.zeros((0, 4)), "offset": 0.0, "strain": 1.0}
-    ds = build_dataset({"p": (pressure(*scene), 0.01, 4, True)}, {"p": ("k_e d_s^-3", "pressure")},
+    ds = build_dataset({"p": (pressure(*scene) + shift, 0.01, 4, True)}, {"p": ("k_e d_s^-3", "pressure")},
                        {}, {}, np.zeros(0), final, attrs)
     ds.to_netcdf(path, engine="netcdf4")
     return str(path)
@@ -84,10 +86,47 @@ def test_table_round_trips_through_the_grid(run_files, tmp_path):
         assert str(a["source_file"].values[0]) == str(b["source_file"].values[0])
 
 
-def test_two_runs_of_one_scene_are_refused(run_files, tmp_path):
-    twin = fake_run(tmp_path / "twin.nc", SCENES[1], seed=2)
-    with pytest.raises(AggregationError, match="run1.nc and .*twin.nc are runs of the same"):
+def test_two_runs_of_one_scene_and_seed_are_refused(run_files, tmp_path):
+    twin = fake_run(tmp_path / "twin.nc", SCENES[1], seed=1)
+    with pytest.raises(AggregationError, match="run1.nc and .*twin.nc are runs of the same "
+                                               "scene .* with the same seed"):
         aggregate(run_files + [twin])
+
+
+def test_replicas_of_a_scene_become_their_ensemble(run_files, tmp_path):
+    """Runs of one scene with other seeds are replicas: one entry, the
+    ensemble mean with the pooled error (analysis/replicas.py), each
+    replica's value along ``replica``, their cost added up."""
+    from analysis import replicas
+
+    extra = [fake_run(tmp_path / f"replica{seed}.nc", SCENES[1], seed=seed, shift=shift)
+             for seed, shift in ((3, 0.01), (2, -0.01))]
+    table = aggregate(run_files + extra)
+    assert table.sizes["run"] == len(SCENES) and table.sizes["replica"] == 3
+    cell = select(table, **dict(zip(SCENE_COORDINATES, SCENES[1])))
+    base = pressure(*SCENES[1])
+    expected = replicas.ensemble([base, base - 0.01, base + 0.01], [0.01] * 3, [25] * 3)
+    assert expected[2] == "pooled"
+    assert float(cell["p"].values[0]) == pytest.approx(base)
+    assert float(cell["p_err"].values[0]) == pytest.approx(expected[1])
+    assert list(cell["p_replicas"].values[0]) == pytest.approx([base, base - 0.01, base + 0.01])
+    assert int(cell["replicas"].values[0]) == 3 and float(cell["wall_time"].values[0]) == 4.5
+    assert float(cell["seed"].values[0]) == 1
+    assert str(cell["source_file"].values[0]).split("; ")[1].endswith("replica2.nc")
+    single = select(table, **dict(zip(SCENE_COORDINATES, SCENES[0])))
+    assert int(single["replicas"].values[0]) == 1 and np.isnan(single["p_replicas"].values[0, 1])
+    path = tmp_path / "runs.nc"
+    write_runs(table, path)
+    with xr.open_dataset(path, engine="netcdf4") as grid:
+        assert grid["p_replicas"].dims == (*SCENE_COORDINATES, "replica")
+        assert grid["p"].dims == SCENE_COORDINATES
+    again = select(open_runs(path), **dict(zip(SCENE_COORDINATES, SCENES[1])))
+    assert float(again["p_err"].values[0]) == float(cell["p_err"].values[0])
+
+
+def test_a_set_without_replicas_has_no_replica_dimension(run_files):
+    table = aggregate(run_files)
+    assert "replica" not in table.dims and "replicas" not in table and "p_replicas" not in table
 
 
 def test_command_line_names_the_program_and_shortens_long_lists(monkeypatch):

@@ -157,11 +157,19 @@ def test_the_project_packages_are_found():
     pytest.param("timeseries", {"engine", "analysis", "figures", "numba", "snakemake"},
                  id="timeseries"),
     # the run plan: plain Python, imported while Snakemake builds the DAG
-    pytest.param("plan", {"engine", "analysis", "figures", "numba", "snakemake", "matplotlib",
+    pytest.param("plan", {"engine", "analysis", "numba", "snakemake", "matplotlib",
                           "numpy", "scipy", "xarray"}, id="plan"),
 ])
 def test_dependencies_run_one_way(importer, forbidden):
     assert violations(GRAPH, importer, forbidden) == []
+
+
+def test_the_plan_reads_of_the_figures_only_their_design_facts():
+    """plan/ may import figures.spec (plain Python: the design facts that the
+    figures read too, one home for each), nothing else of figures/."""
+    found = violations(GRAPH, "plan", {"figures"})
+    assert [v for v in found if not v.endswith(" imports figures.spec")] == []
+    assert found, "plan.runs reads figures.spec (else this test checks nothing)"
 
 
 @pytest.mark.parametrize("packages", [
@@ -189,7 +197,7 @@ def smk_imports(text):
 
 def test_workflow_imports_only_cheap_project_modules():
     """The workflow imports, of the project, only analysis.cost,
-    analysis.accuracy, figures.spec and plan.naming (the engine's code digest
+    analysis.accuracy, figures.spec and the run plan (the engine's code digest
     reads engine/sources.py from its file); importing those loads neither
     numba, matplotlib nor the engine."""
     files = [REPO / "Snakefile"] + sorted((REPO / "workflow" / "rules").glob("*.smk"))
@@ -203,10 +211,12 @@ def test_workflow_imports_only_cheap_project_modules():
                              text, re.M):
             if m.group(1).split(".")[0] in project:
                 used.setdefault(f"{m.group(1)}.{m.group(2).strip()}", []).append(path.name)
-    cheap = {"analysis.cost", "analysis.accuracy", "figures.spec", "plan.naming"}
+    cheap = {"analysis.cost", "analysis.accuracy", "figures.spec", "plan.naming", "plan.runs",
+             "plan.scale", "plan.strains", "plan.schedule"}
     assert {k for k in used if "." in k} == cheap, used
     assert set(used) <= {"analysis", "figures", "plan"} | cheap, used
-    probe = ("import sys, analysis.cost, analysis.accuracy, figures.spec, plan.naming; "
+    probe = ("import sys, analysis.cost, analysis.accuracy, figures.spec, plan.naming, "
+             "plan.runs, plan.scale, plan.strains, plan.schedule; "
              "print(sorted({m.split('.')[0] for m in "
              "sys.modules} & {'numba', 'matplotlib', 'engine', 'scipy'}))")
     out = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True,

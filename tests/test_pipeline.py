@@ -228,12 +228,20 @@ def test_dry_run_of_the_cost_study(tmp_path, scale):
 def test_estimate_prints_cpu_hours_without_running_anything(tmp_path):
     out = snakemake("--cores", "1", "estimate", "--config", "scale=paper", cwd=tmp_path)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
-    rows = {}
+    rows, critical = {}, {}
     for line in out.stdout.splitlines():
         parts = line.split()
-        if len(parts) == 5 and parts[1].isdigit():
+        if (len(parts) in (5, 6) and parts[1].isdigit()
+                and parts[0] in set(FIGURES) | {"cost", "total"}):
             rows[parts[0]] = (int(parts[1]), float(parts[3]))
+            if len(parts) == 6:
+                critical[parts[0]] = float(parts[5])
     assert set(FIGURES) | {"cost", "total"} <= set(rows), out.stdout[-3000:]
+    # the critical path: of every figure (not of the cost study), the
+    # whole scale's no shorter than any figure's, printed with its runs
+    assert set(critical) == set(FIGURES) | {"total"}, out.stdout[-3000:]
+    assert critical["total"] == max(critical.values())
+    assert "critical path" in out.stdout and "Make-span on P cores" in out.stdout
     runs, hours = rows.pop("total")
     assert max(h for _, h in rows.values()) <= hours <= sum(h for _, h in rows.values())
     assert max(n for n, _ in rows.values()) <= runs <= sum(n for n, _ in rows.values())

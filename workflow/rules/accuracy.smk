@@ -10,9 +10,10 @@
 import os
 
 from analysis import accuracy as accuracy_model
+from plan import strains as plan_strains
 
 ERROR_PER_STRAIN_FILE = config["error_per_strain"]
-ACCURACY = S.get("accuracy") or {}
+ACCURACY = plan_strains.accuracy_block(SCALE_PLAN)
 
 
 def _load_errors():
@@ -60,62 +61,28 @@ ERRORS = _load_errors()
 _check_accuracy()
 
 
-def run_class(wildcards):
-    """`N_large`: the large runs of fig 11c (N = N_large where it differs from
-    N); else `N` (the runs every other figure reads)."""
-    large = int(wildcards.N) == int(S["N_large"]) and int(S["N_large"]) != int(S["N"])
-    return "N_large" if large else "N"
-
-
-def production_spec(wildcards):
-    """The scale's targets and bounds for this run's class, or None (fixed
-    production_strain)."""
-    return (ACCURACY.get("production") or {}).get(run_class(wildcards))
-
-
-def auto_warmup_max(wildcards):
-    """The most strain an auto warm-up discards: max_strain from a fresh
-    start, max_strain_chained from the next higher rate's steady state."""
-    warmup = ACCURACY["warmup"]
-    if init_from(wildcards):
-        return warmup.get("max_strain_chained", warmup["max_strain"])
-    return warmup["max_strain"]
+def expected_production(spec, scene, check_every):
+    """The production strain a run with targets is expected to need
+    (analysis.accuracy.ErrorModel, from the measured error per strain)."""
+    return ERRORS.expected_strain(_targets(spec), int(scene.N), float(scene.gammadot),
+                                  spec["min_strain"], spec["max_strain"], check_every)
 
 
 def planned_strains(wildcards):
-    """What a grid run discards and produces as planned, and whether its
-    strains are decided by accuracy: ``(warmup, production, accuracy)``.
-
-    Fixed: the warm-up of run_warmup and production_strain. With the
-    scale's accuracy block, the expected ones: an auto warm-up is expected to
-    discard its maximum (docs/stopping.md: no measured run was found steady
-    sooner), a production with targets ErrorModel.expected_strain."""
-    warmup, strain = run_warmup(wildcards), S["production_strain"]
-    spec = production_spec(wildcards)
-    auto = bool(ACCURACY.get("warmup"))
-    if spec is None and not auto:
-        return warmup, strain, False
-    if auto:
-        warmup = auto_warmup_max(wildcards)
-    if spec is not None:
-        strain = ERRORS.expected_strain(
-            _targets(spec), int(wildcards.N), float(wildcards.gammadot), spec["min_strain"],
-            spec["max_strain"], ACCURACY.get("check_every", 0.1))
-    return warmup, strain, True
+    """``(warmup, production, by_accuracy)`` of a grid run as planned
+    (plan.strains.planned_strains)."""
+    return plan_strains.planned_strains(SCALE_PLAN, wildcards_scene(wildcards),
+                                        expected_production)
 
 
 def longest_strains(wildcards):
-    """The most a grid run may discard and produce: ``(warmup, production)``.
-    Fixed strains are their planned ones; with accuracy rules, the bounds the
-    rules stop within (an auto warm-up's maximum, max_strain). The engine
-    cuts this longest run into segments (--stop-at-fraction), so the segment
-    count and a job's runtime come from it (cluster.smk); a run that its
-    rules end sooner leaves the later segments only its state to pass on."""
-    warmup, strain, by_accuracy = planned_strains(wildcards)
-    spec = production_spec(wildcards)
-    if by_accuracy and spec is not None:
-        strain = spec["max_strain"]
-    return warmup, strain
+    """``(warmup, production)``: the most a grid run may discard and produce
+    (plan.strains.longest_strains). The engine cuts this longest run into
+    segments (--stop-at-fraction), so the segment count and a job's runtime
+    come from it (cluster.smk); a run that its rules end sooner leaves the
+    later segments only its state to pass on."""
+    return plan_strains.longest_strains(SCALE_PLAN, wildcards_scene(wildcards),
+                                        expected_production)
 
 
 def accuracy_options(wildcards):
@@ -125,16 +92,18 @@ def accuracy_options(wildcards):
         return ""
     options = []
     warmup = ACCURACY.get("warmup")
+    scene = wildcards_scene(wildcards)
     if warmup:
+        most = plan_strains.auto_warmup_max(SCALE_PLAN, scene)
         options += ["--warmup auto", f"--warmup-min-strain {naming.general(warmup['min_strain'])}",
-                    f"--warmup-max-strain {naming.general(auto_warmup_max(wildcards))}",
+                    f"--warmup-max-strain {naming.general(most)}",
                     f"--warmup-observables {','.join(warmup['observables'])}"]
-    spec = production_spec(wildcards)
+    spec = plan_strains.production_spec(SCALE_PLAN, scene)
     if spec is not None:
         options += [f"--target {name}={value}" for name, value in spec["targets"].items()]
         options += [f"--min-strain {naming.general(spec['min_strain'])}",
                     f"--max-strain {naming.general(spec['max_strain'])}"]
-    options.append(f"--check-every {naming.general(ACCURACY.get('check_every', 0.1))}")
+    options.append(f"--check-every {naming.general(plan_strains.check_every(SCALE_PLAN))}")
     return " ".join(options)
 
 

@@ -14,6 +14,7 @@ from snakemake.utils import validate
 
 sys.path.insert(0, workflow.basedir)
 from figures import spec as figure_spec  # noqa: E402
+from plan import scale as plan_scale  # noqa: E402
 
 CONFIG_SCHEMA = os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml")
 
@@ -51,6 +52,8 @@ SCALE = config["scale"]
 if SCALE not in config["scales"]:
     _config_error(f"scale '{SCALE}' is not one of {sorted(config['scales'])}")
 S = config["scales"][SCALE]
+#: The scale as the run plan reads it (plan/scale.py).
+SCALE_PLAN = plan_scale.Scale.from_settings(SCALE, S)
 #: The swept aspect ratios (fig 2, 3, 4, 7, 9b, 10): every scale runs them.
 SWEPT_ALPHAS = figure_spec.SWEPT_ALPHAS
 for needed in SWEPT_ALPHAS:
@@ -69,11 +72,7 @@ SWEEP_RATES = sorted(S.get("sweep_gammadots", RATES))
 SCAN_RATES = sorted(S.get("scan_gammadots", RATES))
 
 
-def configured_phi_J(alpha):
-    for key, value in S["phi_J"].items():
-        if abs(float(key) - float(alpha)) < 1e-9:
-            return value
-    return None
+configured_phi_J = SCALE_PLAN.configured_phi_J
 
 
 def _check_rates():

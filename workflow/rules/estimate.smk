@@ -1,37 +1,41 @@
 # Plans: what a target runs, without running anything (the `estimate`
-# target, cost.smk): every figure's runs with their settings and the rate
-# chain below them, the cost study's runs, and the expected CPU hours.
+# target, cost.smk): every figure's runs (plan/runs.py) with their settings
+# and the rate chain below them, the cost study's runs, the expected CPU
+# hours, and the wall time the dependencies between runs impose
+# (plan/schedule.py: the critical path and the make-span on a cluster).
 
+import math
 import os
 
 from analysis import cost as cost_model
+from plan import schedule as plan_schedule
+
+#: Cluster sizes (cores) the estimate gives the make-span for.
+ESTIMATE_CORES = (32, 256, 1024, 4096)
 
 
-def run_settings(path):
-    """The settings of a grid run from its canonical path (for the estimate)."""
-    w = run_wildcards(path)
-    warmup, strain, by_accuracy = planned_strains(w)
-    return {"path": path, "alpha": float(w.alpha), "phi": float(w.phi),
-            "gammadot": float(w.gammadot), "mu": float(w.mu), "N": int(w.N),
-            "dt": S["dt"], "integrator": S["integrator"],
-            "warmup_strain": warmup, "strain": strain, "accuracy": by_accuracy}
+def run_settings(scene):
+    """The settings of a grid run as planned (for the estimate)."""
+    warmup, strain, by_accuracy = plan_strains.planned_strains(SCALE_PLAN, scene,
+                                                               expected_production)
+    return {"path": scene_path(scene), "scene": scene, "alpha": scene.alpha,
+            "phi": scene.phi, "gammadot": scene.gammadot, "mu": scene.mu, "N": int(scene.N),
+            "dt": S["dt"], "integrator": S["integrator"], "warmup_strain": warmup,
+            "strain": strain, "accuracy": by_accuracy}
 
 
-def with_init_chain(paths):
-    """``paths`` and, with chain_init, the higher-rate runs each starts from."""
-    done, todo = set(), list(paths)
-    while todo:
-        path = todo.pop()
-        if path not in done:
-            done.add(path)
-            todo.extend(init_from(run_wildcards(path)))
-    return sorted(done)
+def undetermined_alphas():
+    """Aspect ratios whose phi_J is neither configured nor yet determined."""
+    return [a for a in plan_runs.scanned_alphas(SCALE_PLAN)
+            if not os.path.isfile(phi_J_path(a))]
 
 
 def estimated_phi_J(alpha):
     """phi_J(alpha) without running anything: configured, or already
-    determined (its file exists), or else assumed at the middle density of the
-    scan (the cost of a run does not depend on phi in the model)."""
+    determined (its file exists), or else a stand-in halfway between the two
+    middle densities of the scan: a determined phi_J (rounded to 0.001) is
+    rarely a scan density, so its ladder is counted as runs of its own, which
+    wait for the scan (a run's cost does not depend on phi in the model)."""
     value = configured_phi_J(alpha)
     if value is None and os.path.isfile(phi_J_path(alpha)):
         import xarray as xr
@@ -39,39 +43,89 @@ def estimated_phi_J(alpha):
         with xr.open_dataset(phi_J_path(alpha), engine="netcdf4") as ds:
             value = float(ds["phi_J_used"].values.reshape(-1)[0])
     if value is None:
-        value = sorted(S["phi_scan"])[len(S["phi_scan"]) // 2]
+        scan = sorted(S["phi_scan"])
+        middle = len(scan) // 2
+        value = round((scan[middle - 1] + scan[middle]) / 2 if len(scan) > 1 else scan[0] + 0.005,
+                      3)
     return value
 
 
 def figure_plan(figure):
     """Every run a figure's target makes: its own, the phi_J scans behind
     the phi_J files it reads, and the rate chain below them."""
-    alphas = {float(os.path.basename(p)[len("alpha~"):-len(".nc")])
-              for p in phi_J_inputs(figure)}
-    scans = [path for alpha in sorted(alphas) for path in phi_J_runs(alpha)]
-    paths = with_init_chain(runs_for(figure, phi_J=estimated_phi_J) + scans)
-    return [run_settings(path) for path in paths]
+    scans = [s for alpha in plan_runs.phi_J_alphas(SCALE_PLAN, figure)
+             for s in plan_runs.phi_J_scan_scenes(SCALE_PLAN, alpha)]
+    scenes = plan_runs.figure_scenes(SCALE_PLAN, figure, estimated_phi_J) + scans
+    return [run_settings(s) for s in plan_runs.with_chains(SCALE_PLAN, scenes)]
+
+
+def waits_for(scene):
+    """The runs that must finish before ``scene`` starts: the run it starts
+    from, and, at a phi_J still to be determined, the scan that determines it."""
+    before = [p for p in [plan_runs.chain_parent(SCALE_PLAN, scene)] if p is not None]
+    if (scene.alpha in undetermined_alphas()
+            and math.isclose(scene.phi, estimated_phi_J(scene.alpha), abs_tol=1e-9)):
+        before += plan_runs.phi_J_scan_scenes(SCALE_PLAN, scene.alpha)
+    return before
+
+
+def run_hours(run):
+    return SPEED.run_seconds(run["alpha"], run["N"], run["gammadot"], run["dt"],
+                             run["integrator"], run["warmup_strain"], run["strain"]) / 3600
+
+
+def critical_path(runs):
+    """The critical path of ``runs`` (plan.schedule), one thread a run."""
+    hours = {run["scene"]: run_hours(run) for run in runs}
+    return plan_schedule.critical_path(
+        list(hours), waits_for,
+        lambda scene: 3600 * hours.get(scene) if scene in hours else
+        3600 * run_hours(run_settings(scene)))
+
+
+def wall_time_text(grid):
+    """The critical path of the whole scale, its runs, and the make-span
+    bounds on a few cluster sizes (text)."""
+    path = critical_path(grid)
+    core_hours = sum(run_hours(run) for run in grid)
+    lines = [f"Wall time (one thread a run; queue waits not counted): critical path "
+             f"{path.seconds / 3600:.4g} hours = {path.days:.3g} days, {len(path.runs)} runs "
+             "one after another:"]
+    for scene in path.runs:
+        hours = run_hours(run_settings(scene))
+        jobs = segments_for(3600 * hours)
+        lines.append(f"    {scene_path(scene)}  {hours:.4g} h in {jobs} job{'s' * (jobs > 1)}")
+    lines.append("Make-span on P cores (no schedule is faster than the first, a greedy "
+                 "one is no slower than the second):")
+    for cores in ESTIMATE_CORES:
+        low, high = plan_schedule.makespan_bounds(core_hours * 3600, path.seconds, cores)
+        lines.append(f"    P = {cores:>5}: {low / plan_schedule.DAY:.3g} to "
+                     f"{high / plan_schedule.DAY:.3g} days")
+    return "\n".join(lines)
 
 
 def estimate_text():
-    """Expected CPU hours of every figure, the study and the whole scale."""
+    """Expected CPU hours and critical path of every figure, the study and
+    the whole scale."""
     plan = {figure: figure_plan(figure) for figure in FIGURES}
+    critical = {figure: critical_path(runs).days for figure, runs in plan.items()}
     reference = {"paths": cost_paths(cost_settings()), "settings": cost_settings()}
     plan["cost"] = [run for p in cost_plan() + [reference] for run in cost_run_settings(p)]
-    assumed = [a for a in sorted(set(S["alphas"]) | set(S["alphas_wz"]))
-               if configured_phi_J(a) is None and not os.path.isfile(phi_J_path(a))]
+    assumed = undetermined_alphas()
     assumptions = []
     if assumed:
         assumptions.append(
             "phi_J not yet determined for alpha = " + ", ".join(f"{a:g}" for a in assumed)
-            + f": runs at phi_J placed at phi = {estimated_phi_J(assumed[0]):g} (middle "
-            "of phi_scan); a run's cost does not depend on phi in the model, only "
-            "runs shared with the scan may be counted twice")
+            + f": runs at phi_J placed at phi = {estimated_phi_J(assumed[0]):g} (between "
+            "the middle densities of phi_scan), started once the scan has finished; a "
+            "run's cost does not depend on phi in the model")
     assumptions.extend(accuracy_assumptions())
     assumptions.append("cost = (warmup + production strain) / (gammadot dt) steps "
                        "x N / speed(alpha, integrator, N); preparation and sampling not "
                        "counted")
-    table = cost_model.estimate(plan, SPEED)
     grid = {run["path"]: run for figure in FIGURES for run in plan[figure]}
-    return (cost_model.format_estimate(table, SCALE, SPEED, assumptions) + "\n\n"
-            + cost_model.format_breakdown(list(grid.values()), SPEED, "N"))
+    critical["total"] = critical_path(list(grid.values())).days
+    table = cost_model.estimate(plan, SPEED)
+    return (cost_model.format_estimate(table, SCALE, SPEED, assumptions, critical) + "\n\n"
+            + cost_model.format_breakdown(list(grid.values()), SPEED, "N") + "\n\n"
+            + wall_time_text(list(grid.values())))

@@ -1,19 +1,21 @@
 # Run naming: the canonical path of a run and of its segments, the wildcard
-# constraints, and the way back from a path to its wildcards.
+# constraints, and the way back from a run's wildcards to its scene.
 #
-# A run is one scene: (alpha, phi, gammadot, mu, N) plus the scale's integrator
-# settings. Its path is canonical, stable and exact (plan/naming.py): alpha
-# "1.02", phi "0.652", gammadot "1e-04", mu "inf" or "0.1", with more digits
-# where a configured value needs them ("2.5e-04"), so the value a path hands
-# to the engine is the configured one.
-
-import re
-import types
+# A run is one scene (plan.runs.Scene): (alpha, phi, gammadot, mu, N) and its
+# replica, plus the scale's integrator settings. Its path is canonical, stable
+# and exact (plan/naming.py): alpha "1.02", phi "0.652", gammadot "1e-04", mu
+# "inf" or "0.1", with more digits where a configured value needs them
+# ("2.5e-04"), so the value a path hands to the engine is the configured one;
+# replica k >= 1 adds ".replica~k" after N (replica 0 has none, so a scale
+# without replicas keeps its paths).
 
 from plan import naming
+from plan import runs as plan_runs
 
 RUN_PATH = ("results/{scale}/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/"
-            "mu~{mu}/N~{N}.nc")
+            "mu~{mu}/N~{N}{replica}.nc")
+#: The same path without its folder and extension (logs and benchmarks).
+RUN_NAME = RUN_PATH[len("results/{scale}/runs/"):-len(".nc")]
 
 
 wildcard_constraints:
@@ -23,6 +25,7 @@ wildcard_constraints:
     gammadot=naming.RATE_PATTERN,
     mu=naming.MU_PATTERN,
     N=r"[0-9]+",
+    replica=naming.REPLICA_PATTERN,
     figure=r"fig[0-9]+",
 
 
@@ -32,10 +35,20 @@ fmt_rate = naming.rate_text
 fmt_mu = naming.mu_text
 
 
-def run_path(alpha, phi, gammadot, mu=float("inf"), N=None):
-    return RUN_PATH.format(scale=SCALE, alpha=fmt_alpha(alpha), phi=fmt_phi(phi),
-                           gammadot=fmt_rate(gammadot), mu=fmt_mu(mu),
-                           N=S["N"] if N is None else N)
+def scene_path(scene, scale=None):
+    """The run file of a scene (plan.runs.Scene)."""
+    return RUN_PATH.format(scale=scale or SCALE, alpha=fmt_alpha(scene.alpha),
+                           phi=fmt_phi(scene.phi), gammadot=fmt_rate(scene.gammadot),
+                           mu=fmt_mu(scene.mu), N=int(scene.N),
+                           replica=naming.replica_text(scene.replica))
+
+
+def wildcards_scene(wildcards):
+    """The scene a run's wildcards name (the path's values, exactly)."""
+    return plan_runs.Scene(
+        alpha=naming.read(wildcards.alpha), phi=naming.read(wildcards.phi),
+        gammadot=naming.read(wildcards.gammadot), mu=naming.read(wildcards.mu),
+        N=int(wildcards.N), replica=naming.replica_index(wildcards.replica))
 
 
 def phi_J_path(alpha):
@@ -55,24 +68,5 @@ wildcard_constraints:
 def segment_path(wildcards, segment, segments):
     return SEGMENT_PATH.format(
         scale=wildcards.scale, alpha=wildcards.alpha, phi=wildcards.phi,
-        gammadot=wildcards.gammadot, mu=wildcards.mu, N=wildcards.N, segment=segment,
-        segments=segments)
-
-
-def _path_regex(pattern):
-    """A regex matching the paths of ``pattern``, its wildcards as groups."""
-    pieces = re.split(r"\{(\w+)\}", pattern)
-    return re.compile("".join(
-        f"(?P<{piece}>[^/]+)" if k % 2 else re.escape(piece)
-        for k, piece in enumerate(pieces)))
-
-
-_RUN_PATH_RE = _path_regex(RUN_PATH)
-
-
-def run_wildcards(path):
-    """The wildcards of a grid run's canonical path (as the rules see them)."""
-    match = _RUN_PATH_RE.fullmatch(path)
-    if match is None:
-        raise ValueError(f"not a run path: {path}")
-    return types.SimpleNamespace(**match.groupdict())
+        gammadot=wildcards.gammadot, mu=wildcards.mu, N=wildcards.N,
+        replica=wildcards.replica, segment=segment, segments=segments)

@@ -21,7 +21,7 @@
 #: The params the two rules share: the scale's settings and the engine's code.
 GRID_RUN_PARAMS = dict(
     engine_source=ENGINE_SOURCE, dt=S["dt"], integrator=S["integrator"],
-    tolerance=S["contact_tolerance"], seed=S["seed"], warmup=run_warmup,
+    tolerance=S["contact_tolerance"], seed=run_seed, warmup=run_warmup,
     strain=S["production_strain"], interval=S["sample_interval"], accuracy=accuracy_options)
 
 
@@ -34,9 +34,9 @@ rule run:
     output:
         RUN_PATH,
     log:
-        "results/{scale}/logs/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}.log",
+        f"results/{{scale}}/logs/runs/{RUN_NAME}.log",
     benchmark:
-        "results/{scale}/benchmarks/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}.tsv"
+        f"results/{{scale}}/benchmarks/runs/{RUN_NAME}.tsv"
     threads: 1
     group:
         short_run_group
@@ -60,11 +60,9 @@ rule run_segment:
     output:
         temp(SEGMENT_PATH),
     log:
-        "results/{scale}/logs/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/"
-        "N~{N}.segment~{segment}-of-{segments}.log",
+        f"results/{{scale}}/logs/runs/{RUN_NAME}.segment~{{segment}}-of-{{segments}}.log",
     benchmark:
-        "results/{scale}/benchmarks/runs/alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/"
-        "N~{N}.segment~{segment}-of-{segments}.tsv"
+        f"results/{{scale}}/benchmarks/runs/{RUN_NAME}.segment~{{segment}}-of-{{segments}}.tsv"
     threads: 1
     resources:
         runtime=expected_minutes,

@@ -120,6 +120,23 @@ $defs:
                    description: start each run from the steady state at the next higher rate}
       cost: {$ref: "#/$defs/cost"}
       accuracy: {$ref: "#/$defs/accuracy"}
+      replicas:
+        type: object
+        additionalProperties: false
+        description: >-
+          independent replicas of each scene of a role (default 1 each): replica k
+          runs with seed + k and starts from replica k at the next higher rate;
+          the datasets hold their ensemble mean, with an error from their spread
+          (docs/model.md, "Replicas")
+        properties:
+          ladder: {type: integer, minimum: 1, maximum: 999,
+                   description: "the rate ladders at phi_J(alpha) and fig 9b's common density"}
+          wz: {type: integer, minimum: 1, maximum: 999,
+               description: "fig 11c's ladders (alphas_wz at N_large)"}
+          sweeps: {type: integer, minimum: 1, maximum: 999,
+                   description: "the density sweeps (figs 2, 3, 4, 7, 10)"}
+          scans: {type: integer, minimum: 1, maximum: 999,
+                  description: "the phi_J scans"}
   accuracy:
     type: object
     description: >-

@@ -1,0 +1,98 @@
+"""The wall-time plan: how long a set of runs takes on a cluster, beside how
+much CPU time it costs.
+
+Runs depend on one another: a run starts from the steady state of the run at
+the next higher rate (``plan.runs.chain_parent``), and a run at a determined
+phi_J waits for the scan that determines it. However many cores there are,
+the runs on the longest such path run one after another; that is the
+**critical path**
+
+    T_cp = max over paths  sum_{runs r on the path}  t_r,
+    t_r  = C_r / s(n_r),
+
+with ``C_r`` the run's CPU seconds on one thread and ``s(n_r)`` the measured
+speed-up of its ``n_r`` threads (a run split into segments runs them one
+after another, so segments do not shorten it). With ``P`` cores and
+``W = sum_r n_r t_r`` core-seconds of work, no schedule beats
+``max(T_cp, W / P)``, and a greedy one (each free core takes any ready run)
+finishes within ``W / P + T_cp`` (Graham's bound for list scheduling; exact
+for one-thread runs, an estimate for runs of several threads). Queue waits
+are not counted.
+
+Tests: tests/test_plan.py (a chain, a fork, a join, the bounds).
+"""
+from dataclasses import dataclass
+
+DAY = 86400.0
+
+
+def finish_times(nodes, prerequisites, wall_seconds):
+    """Earliest finish of every node when each starts as soon as all its
+    prerequisites have finished: ``{node: (finish, previous)}``, with
+    ``previous`` the prerequisite that finished last (None for a start).
+
+    ``prerequisites(node)`` may name nodes outside ``nodes``; they are
+    included. A cycle is an error."""
+    done, active = {}, set()
+
+    def visit(node):
+        # Iterative depth-first order, so a long chain needs no deep recursion.
+        stack = [(node, False)]
+        while stack:
+            current, expanded = stack.pop()
+            if current in done:
+                continue
+            before = list(prerequisites(current))
+            if not expanded:
+                if current in active:
+                    raise ValueError(f"the runs depend on one another in a cycle at {current}")
+                active.add(current)
+                stack.append((current, True))
+                stack.extend((p, False) for p in before if p not in done)
+                continue
+            active.discard(current)
+            start, previous = 0.0, None
+            for p in before:
+                if done[p][0] > start:
+                    start, previous = done[p][0], p
+            done[current] = (start + wall_seconds(current), previous)
+
+    for node in nodes:
+        visit(node)
+    return done
+
+
+@dataclass(frozen=True)
+class CriticalPath:
+    """The longest path of dependent runs: its length and its runs (first
+    run first)."""
+
+    seconds: float
+    runs: tuple
+
+    @property
+    def days(self):
+        return self.seconds / DAY
+
+
+def critical_path(nodes, prerequisites, wall_seconds):
+    """The critical path of ``nodes`` (see the module's docstring)."""
+    done = finish_times(nodes, prerequisites, wall_seconds)
+    if not done:
+        return CriticalPath(0.0, ())
+    last = max(done, key=lambda n: (done[n][0], str(n)))
+    path, node = [], last
+    while node is not None:
+        path.append(node)
+        node = done[node][1]
+    return CriticalPath(done[last][0], tuple(reversed(path)))
+
+
+def makespan_bounds(core_seconds, critical_seconds, cores):
+    """``(lower, upper)`` seconds to finish ``core_seconds`` of work with
+    critical path ``critical_seconds`` on ``cores`` cores: no schedule is
+    faster than the lower bound, a greedy one is no slower than the upper."""
+    if cores < 1:
+        raise ValueError(f"cores = {cores}: at least one core")
+    spread = core_seconds / cores
+    return max(critical_seconds, spread), spread + critical_seconds

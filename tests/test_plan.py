@@ -1,0 +1,226 @@
+"""The run plan (plan/runs.py, plan/strains.py, plan/schedule.py) tested
+directly: which runs each figure needs, which run each starts from, their
+replicas and strains, and the critical path of dependent runs. No Snakemake:
+the workflow turns exactly these scenes into paths (figure_runs.smk)."""
+import copy
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from figures import spec as figure_spec
+from plan import runs, schedule, strains
+from plan.runs import Scene
+from plan.scale import Scale
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = yaml.safe_load((REPO / "config.yaml").read_text())
+INF = math.inf
+
+
+def scale(name="quick", **changes):
+    settings = copy.deepcopy(CONFIG["scales"][name])
+    settings.update(changes)
+    return Scale.from_settings(name, settings)
+
+
+def quick_phi_J(alpha):
+    """The quick scale's phi_J: configured for 1.00 and 1.02, else as if the
+    scan had found 0.693 (not a scan density)."""
+    return scale().configured_phi_J(alpha) or 0.693
+
+
+# ---- the scale
+
+
+def test_the_scale_reads_its_settings_sorted_and_typed():
+    quick = scale()
+    assert quick.rates == (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
+    assert quick.sweep_rates == (1e-4, 1e-3, 1e-2)
+    assert quick.scan_rates == (1e-3, 2e-3, 5e-3, 1e-2)
+    assert quick.configured_phi_J(1.02) == 0.652 and quick.configured_phi_J(1.5) is None
+    assert quick.replicas == {"ladder": 1, "wz": 1, "sweeps": 1, "scans": 1}
+    assert scale(replicas={"wz": 4}).replicas_of("wz") == 4
+    assert scale(replicas={"wz": 4}).replicas_of("ladder") == 1
+
+
+# ---- the scenes of each figure
+
+
+def test_each_figure_asks_for_the_runs_docs_figures_md_gives_it():
+    quick = scale()
+    count = {f: len(runs.figure_scenes(quick, f, quick_phi_J)) for f in figure_spec.FIGURES}
+    phis, dense4 = 9, len(figure_spec.densities_from("fig4", quick.phis))
+    assert count["fig2"] == 2 * phis * 3                         # lowest, middle, top rate
+    assert count["fig3"] == 2 * phis * 3 + 7                     # sweeps + ladder of 1.02
+    assert count["fig4"] == dense4 * 1 + dense4 * 3              # spheres at one rate
+    assert count["fig5"] == count["fig6"] == 4 * 7               # every alpha's ladder
+    assert count["fig8"] == 2 * 7
+    assert count["fig9"] == 2 * 7 + 2 * 7                        # at phi_J and at 0.648
+    assert count["fig11"] == 4 * 7 + 3 * 7                       # and alphas_wz at N_large
+    fig8 = runs.figure_scenes(quick, "fig8", quick_phi_J)
+    assert {(s.alpha, s.phi) for s in fig8} == {(1.0, 0.648), (1.02, 0.652)}
+    large = [s for s in runs.figure_scenes(quick, "fig11", quick_phi_J) if s.N == 512]
+    assert sorted({s.alpha for s in large}) == [1.02, 1.5, 2.0]
+    assert {s.phi for s in large if s.alpha == 1.5} == {0.693}
+    capped = [s for s in runs.figure_scenes(quick, "fig7", quick_phi_J) if s.mu == 0.1]
+    assert capped and {s.alpha for s in capped} == {1.02}
+    with pytest.raises(ValueError, match="unknown figure"):
+        runs.figure_scenes(quick, "fig12", quick_phi_J)
+
+
+def test_the_scans_and_the_spheres_reference_densities():
+    quick = scale()
+    assert runs.phi_J_scan_scenes(quick, 1.02) == []              # configured
+    scan = runs.phi_J_scan_scenes(quick, 1.5)
+    spheres = [s for s in scan if s.alpha == 1.0]
+    assert len(scan) - len(spheres) == 7 * 4                     # phi_scan x scan rates
+    assert {s.phi for s in spheres} == set(quick.phis) | {0.648}
+    assert {s.gammadot for s in scan} == set(quick.scan_rates)
+    assert runs.scanned_alphas(quick) == [1.5, 2.0]
+
+
+def test_the_plan_is_closed_under_its_chains():
+    """Every run a run starts from is itself a run of the scale, and all
+    runs of a scene have distinct rates."""
+    quick = scale()
+    every = runs.all_scenes(quick, quick_phi_J)
+    assert len(every) == len(set(every))
+    assert runs.with_chains(quick, every) == every
+
+
+# ---- chains and warm-ups
+
+
+@pytest.mark.parametrize("scene, parent", [
+    pytest.param(Scene(1.02, 0.652, 1e-4, N=256), 2e-4, id="ladder"),
+    pytest.param(Scene(1.02, 0.652, 1e-2, N=256), None, id="top-of-ladder"),
+    pytest.param(Scene(1.02, 0.50, 1e-3, N=256), 1e-2, id="sweep-skips-ladder-rates"),
+    # the spheres' sweep densities are also the reference of the scans
+    pytest.param(Scene(1.0, 0.50, 1e-3, N=256), 2e-3, id="sphere-sweep-with-scan-rates"),
+    pytest.param(Scene(1.02, 0.60, 1e-4, 0.1, 256), 1e-3, id="capped-sweep"),
+    pytest.param(Scene(1.5, 0.70, 1e-3, N=256), 2e-3, id="scan"),
+    pytest.param(Scene(1.5, 0.70, 1e-2, N=256), None, id="top-of-scan"),
+    # a determined phi_J that falls on a scan density: the ladder below the
+    # scan rates continues the scan's chain
+    pytest.param(Scene(1.5, 0.70, 1e-4, N=256), 2e-4, id="ladder-on-a-scan-density"),
+    pytest.param(Scene(2.0, 0.693, 5e-4, N=512), 1e-3, id="large-N"),
+])
+def test_a_run_starts_from_the_next_higher_rate_of_its_scene(scene, parent):
+    quick = scale()
+    found = runs.chain_parent(quick, scene)
+    assert (found is None) == (parent is None)
+    if parent is not None:
+        assert found == scene.at_rate(parent)
+        assert runs.warmup_strain(quick, scene) == quick.warmup_strain_chained == 0.2
+    else:
+        assert runs.warmup_strain(quick, scene) == quick.warmup_strain == 0.5
+
+
+def test_without_chaining_every_run_starts_fresh():
+    fresh = scale(chain_init=False)
+    scene = Scene(1.02, 0.652, 1e-4, N=256)
+    assert runs.chain_parent(fresh, scene) is None
+    assert runs.chain_of(fresh, scene) == [scene]
+    assert runs.warmup_strain(fresh, scene) == 0.5
+    assert len(runs.chain_of(scale(), scene)) == 7
+
+
+# ---- replicas
+
+
+def test_replicas_have_their_own_seed_and_their_own_chain():
+    replicated = scale(replicas={"ladder": 3, "wz": 2})
+    fig8 = runs.figure_scenes(replicated, "fig8", quick_phi_J)
+    assert len(fig8) == 3 * 2 * 7 and {s.replica for s in fig8} == {0, 1, 2}
+    sweeps = runs.figure_scenes(replicated, "fig2", quick_phi_J)
+    assert {s.replica for s in sweeps} == {0}
+    large = [s for s in runs.figure_scenes(replicated, "fig11", quick_phi_J) if s.N == 512]
+    assert {s.replica for s in large} == {0, 1}
+    second = Scene(1.02, 0.652, 1e-4, N=256, replica=2)
+    assert runs.chain_parent(replicated, second) == Scene(1.02, 0.652, 2e-4, N=256, replica=2)
+    assert {s.replica for s in runs.chain_of(replicated, second)} == {2}
+    assert [runs.seed_of(replicated, Scene(1.02, 0.652, 1e-4, N=256, replica=k))
+            for k in range(3)] == [1, 2, 3]
+    every = runs.all_scenes(replicated, quick_phi_J)
+    assert runs.with_chains(replicated, every) == every
+
+
+def test_one_replica_is_the_plan_without_replicas():
+    plain, one = scale(), scale(replicas={"ladder": 1, "wz": 1, "sweeps": 1, "scans": 1})
+    assert runs.all_scenes(plain, quick_phi_J) == runs.all_scenes(one, quick_phi_J)
+    assert {s.replica for s in runs.all_scenes(plain, quick_phi_J)} == {0}
+
+
+# ---- strains
+
+
+def test_fixed_strains_and_strains_decided_by_accuracy():
+    quick, paper = scale(), scale("paper")
+    never = lambda *a: pytest.fail("no accuracy targets at this scale")  # noqa: E731
+    scene = Scene(1.02, 0.652, 1e-4, N=256)
+    assert strains.planned_strains(quick, scene, never) == (0.2, 1.0, False)
+    assert strains.longest_strains(quick, scene, never) == (0.2, 1.0)
+    calls = []
+
+    def expected(spec, scene, check_every):
+        calls.append((spec["targets"], scene.N, check_every))
+        return 0.6
+
+    large = Scene(1.5, 0.67, 1e-6, N=65536)
+    assert runs.run_class(paper, large) == "N_large"
+    assert strains.planned_strains(paper, large, expected) == (0.5, 0.6, True)
+    assert strains.longest_strains(paper, large, expected) == (0.5, 1.0)
+    assert calls[0] == ({"wz_over_gammadot": 0.006}, 65536, 0.1)
+    standard = Scene(1.5, 0.67, 1e-6, N=1024)
+    assert runs.run_class(paper, standard) == "N"
+    assert strains.planned_strains(paper, standard, never) == (0.5, 1.0, False)
+    auto = scale("quick", accuracy={"warmup": {"min_strain": 0.05, "max_strain": 0.5,
+                                               "max_strain_chained": 0.3,
+                                               "observables": ["p"]}})
+    assert strains.planned_strains(auto, scene, never) == (0.3, 1.0, True)
+    assert strains.planned_strains(auto, scene.at_rate(1e-2), never) == (0.5, 1.0, True)
+
+
+# ---- the critical path
+
+
+def test_the_critical_path_of_a_chain_a_fork_and_a_join():
+    wall = {"a": 1.0, "b": 2.0, "c": 5.0, "d": 1.0, "e": 0.5}
+    before = {"a": [], "b": ["a"], "c": ["a"], "d": ["b", "c"], "e": []}
+    path = schedule.critical_path(list(wall), before.__getitem__, wall.__getitem__)
+    assert path.seconds == 7.0 and path.runs == ("a", "c", "d")
+    finish = schedule.finish_times(["d"], before.__getitem__, wall.__getitem__)
+    assert {k: v[0] for k, v in finish.items()} == {"a": 1.0, "b": 3.0, "c": 6.0, "d": 7.0}
+    assert schedule.critical_path([], before.__getitem__, wall.__getitem__).seconds == 0.0
+    with pytest.raises(ValueError, match="cycle"):
+        schedule.critical_path(["x"], {"x": ["y"], "y": ["x"]}.__getitem__, lambda n: 1.0)
+
+
+def test_a_long_chain_needs_no_deep_recursion():
+    n = 5000
+    path = schedule.critical_path([n - 1], lambda k: [k - 1] if k else [], lambda k: 1.0)
+    assert path.seconds == n and path.runs[0] == 0 and len(path.runs) == n
+
+
+def test_the_make_span_bounds():
+    # 100 s of work on 4 cores, critical path 10 s: at least 25 s, a greedy
+    # schedule at most 35 s; a long chain dominates a wide cluster.
+    assert schedule.makespan_bounds(100.0, 10.0, 4) == (25.0, 35.0)
+    assert schedule.makespan_bounds(100.0, 60.0, 1000) == (60.0, 60.1)
+    with pytest.raises(ValueError, match="at least one core"):
+        schedule.makespan_bounds(1.0, 1.0, 0)
+
+
+def test_the_quick_scales_critical_path_is_its_longest_chain():
+    """Chains only (phi_J known): the longest chain is the large-N ladder of
+    the slowest aspect ratio, top rate to bottom."""
+    quick = scale()
+    every = runs.all_scenes(quick, quick_phi_J)
+    cost = {s: s.N / s.gammadot for s in every}
+    path = schedule.critical_path(
+        every, lambda s: [p for p in [runs.chain_parent(quick, s)] if p], cost.__getitem__)
+    assert [s.gammadot for s in path.runs] == sorted(quick.rates, reverse=True)
+    assert {s.N for s in path.runs} == {512}
+    assert path.seconds == pytest.approx(sum(512 / g for g in quick.rates))
