@@ -198,3 +198,45 @@ scales:
         contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
         strain: [0.25, 0.5, 1.0, 2.0]
         N: [256, 1024, 4096]
+
+  # The replicas check (docs/replicas.md): fig 11c's scenes (alpha 1.02 and
+  # 1.5 at 1e-3 and 1e-4) once at N = 8192 and as 8 independent replicas of
+  # N = 1024, side by side: `snakemake --cores 2 replicas_check --config
+  # scale=check` (about 70 CPU minutes). Only that target is meant for this
+  # scale.
+  check:
+    N: 1024
+    N_large: 8192
+    dt: 0.1
+    integrator: heun
+    contact_tolerance: 1.0e-8
+    seed: 1
+    warmup_strain: 0.5
+    warmup_strain_chained: 0.2
+    production_strain: 0.5
+    sample_interval: 0.005
+    gammadots: [1.0e-4, 1.0e-3]
+    alphas: [1.0, 1.02]
+    alphas_wz: [1.02, 1.5]
+    phis: [0.652]
+    phi_scan: [0.70]
+    # phi_J(1.5) is not configured at any other scale (the quick scale
+    # determines it); 0.70 is near it. The check compares two ways of
+    # averaging the same scene, for which the exact phi_J does not matter.
+    phi_J: {"1.0": 0.648, "1.02": 0.652, "1.5": 0.70}
+    mu_capped: 0.1
+    chain_init: true
+    replicas_check: {replicas: 8}
+    # Not meant to be run at this scale; the schema asks every scale for one.
+    cost:
+      alpha: 1.02
+      gammadot: 1.0e-3
+      warmup_strain: 0.5
+      sample_interval: 0.005
+      reference: {dt: 0.05, integrator: heun, contact_tolerance: 1.0e-12, strain: 0.5,
+                  N: 1024}
+      vary:
+        dt: [0.025, 0.05, 0.1, 0.2]
+        contact_tolerance: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        strain: [0.125, 0.25, 0.5, 1.0]
+        N: [256, 512, 1024]

@@ -230,6 +230,22 @@ def _error_per_strain(args):
           f"{document['run_files']} run files into {args.out}")
 
 
+def _replicas_check(args):
+    from . import replicas
+
+    table = aggregation.aggregate(args.runs)
+    rows = replicas.check_table(table, args.N_large, args.N)
+    if not len(rows):
+        raise ValueError(f"replicas-check: no scene has runs at both N = {args.N_large} and "
+                         f"N = {args.N}")
+    rows.to_csv(args.csv, index=False)
+    with open(args.md, "w") as handle:
+        handle.write(replicas.check_markdown(rows, args.N_large, args.N, args.command))
+    counts = rows["verdict"].value_counts().to_dict()
+    print(f"replicas check: {len(rows)} comparisons, " + ", ".join(
+        f"{n} {v}" for v, n in sorted(counts.items())) + f"; wrote {args.csv} and {args.md}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -315,6 +331,16 @@ def main(argv=None):
                    help="errors and reliability from the runs at gammadot <= this "
                         "(default 1e-4, the top of the study's rates)")
     p.set_defaults(handler=_error_per_strain)
+    p = sub.add_parser("replicas-check",
+                       help="runs at N_large against the ensemble of replicas at N on the "
+                            "same scenes (analysis/replicas.py)")
+    p.add_argument("runs", nargs="+", help="run files: one at N_large and the replicas at N "
+                                           "of each scene")
+    p.add_argument("--N-large", type=int, required=True, help="particles of the large runs")
+    p.add_argument("--N", type=int, required=True, help="particles of the replicas")
+    p.add_argument("--csv", required=True, help="the table to write (CSV)")
+    p.add_argument("--md", required=True, help="the table to write (Markdown)")
+    p.set_defaults(handler=_replicas_check)
     args = parser.parse_args(argv)
     args.command = aggregation.command_line(
         ["python -m analysis", *(sys.argv[1:] if argv is None else argv)])

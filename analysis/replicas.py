@@ -75,3 +75,74 @@ def ensemble(values, errors, blocks):
         pooled2 = ((K - 1) * spread2 + nu * own2) / (K - 1 + nu)
         return mean, student_t_one_sigma(K - 1 + nu) * math.sqrt(pooled2 / K), "pooled"
     return mean, student_t_one_sigma(K - 1) * math.sqrt(spread2 / K), "spread"
+
+
+# --------------------------------------------------------------------------
+# the replicas check: N_large against K replicas of N on the same scenes
+
+#: What the check compares (fig 11's observables and the pressure), with the
+#: sign fig 11c draws: name -> (sign, label).
+CHECK_OBSERVABLES = {"wz_over_gammadot": (-1.0, "-wz/gammadot"), "v_over_w": (1.0, "v/w"),
+                     "W": (1.0, "W"), "p": (1.0, "p")}
+#: A difference beyond this many combined errors is a disagreement.
+CHECK_SIGMAS = 2.0
+
+
+def check_table(table, N_large, N):
+    """Rows comparing each scene's run at ``N_large`` with the ensemble of
+    its replicas at ``N`` (a table of runs, ``analysis.aggregate.aggregate``):
+    ``alpha, phi, gammadot, observable, large, large_err, ensemble,
+    ensemble_err, replicas, z, verdict``; ``z`` is the difference over the
+    combined error, ``verdict`` "agrees" within CHECK_SIGMAS of it, else
+    "differs" ("missing" where either side has no value)."""
+    import pandas as pd
+
+    rows = []
+    scenes = sorted({(float(a), float(p), float(g)) for a, p, g in zip(
+        table["alpha"].values, table["phi"].values, table["gammadot"].values)})
+    for alpha, phi, gammadot in scenes:
+        cells = {}
+        for size in (N_large, N):
+            mask = ((np.isclose(table["alpha"].values, alpha))
+                    & (np.isclose(table["phi"].values, phi))
+                    & (np.isclose(table["gammadot"].values, gammadot, rtol=1e-9, atol=0))
+                    & (table["N"].values == size))
+            cells[size] = np.flatnonzero(mask)
+        if not (len(cells[N_large]) and len(cells[N])):
+            continue
+        large, small = int(cells[N_large][0]), int(cells[N][0])
+        count = int(table["replicas"].values[small]) if "replicas" in table else 1
+        for name, (sign, label) in CHECK_OBSERVABLES.items():
+            if name not in table:
+                continue
+            a, ea = sign * float(table[name].values[large]), float(table[f"{name}_err"].values[large])
+            b, eb = sign * float(table[name].values[small]), float(table[f"{name}_err"].values[small])
+            combined = math.hypot(ea, eb)
+            z = (a - b) / combined if combined > 0 else math.nan
+            verdict = ("missing" if not np.isfinite(z) else
+                       "agrees" if abs(z) <= CHECK_SIGMAS else "differs")
+            rows.append({"alpha": alpha, "phi": phi, "gammadot": gammadot, "observable": label,
+                         "large": a, "large_err": ea, "ensemble": b, "ensemble_err": eb,
+                         "replicas": count, "z": z, "verdict": verdict})
+    return pd.DataFrame(rows)
+
+
+def check_markdown(rows, N_large, N, command=""):
+    """The check's table as markdown, with a summary line."""
+    counts = rows["verdict"].value_counts().to_dict() if len(rows) else {}
+    lines = [f"# N = {N_large} against replicas of N = {N}", "",
+             f"One run of N = {N_large} particles against the ensemble of K independent "
+             f"replicas of N = {N} (analysis/replicas.py) on the same scenes; z is the "
+             f"difference over the combined error, 'agrees' within {CHECK_SIGMAS:g} of it.",
+             "", "| alpha | phi | gammadot | observable | N_large | replicas of N | K | z | "
+             "verdict |", "|---|---|---|---|---|---|---|---|---|"]
+    for row in rows.itertuples():
+        lines.append(f"| {row.alpha:g} | {row.phi:g} | {row.gammadot:g} | {row.observable} | "
+                     f"{row.large:.4g} ± {row.large_err:.2g} | "
+                     f"{row.ensemble:.4g} ± {row.ensemble_err:.2g} | {row.replicas} | "
+                     f"{row.z:+.2f} | {row.verdict} |")
+    lines += ["", "Summary: " + ", ".join(f"{counts.get(v, 0)} {v}"
+                                         for v in ("agrees", "differs", "missing")) + "."]
+    if command:
+        lines += ["", f"Made by: `{command}`"]
+    return "\n".join(lines) + "\n"

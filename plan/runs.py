@@ -230,3 +230,16 @@ def run_class(scale, scene):
     from N); else ``N`` (the runs every other figure reads)."""
     large = int(scene.N) == scale.N_large and scale.N_large != scale.N
     return "N_large" if large else "N"
+
+
+def replicas_check_scenes(scale, phi_J):
+    """The runs of the replicas check (docs/replicas.md): fig 11c's scenes
+    (``alphas_wz`` at phi_J, every rate) once at N_large and as the
+    ``replicas_check.replicas`` replicas of N; ValueError where the scale has
+    no ``replicas_check`` block."""
+    block = scale.settings.get("replicas_check")
+    if not block:
+        raise ValueError(f"scale {scale.name} has no replicas_check block (config.yaml)")
+    scenes = [Scene(a, phi_J(a), g, INF, scale.N) for a in scale.alphas_wz for g in scale.rates]
+    large = [replace(s, N=scale.N_large) for s in scenes]
+    return large + _replicated(scenes, int(block["replicas"]))

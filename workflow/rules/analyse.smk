@@ -124,3 +124,26 @@ rule compare:
         " --extrapolations {input.extrapolations} --phi-j {input.phi_J}"
         " --study {input.study} --scale {params.scale} --csv {output.csv}"
         " --md {output.md} > {log} 2>&1"
+
+
+# The replicas check (docs/replicas.md): fig 11c's scenes at N_large against
+# the ensemble of replicas at N, side by side, for scales with a
+# replicas_check block (`snakemake --cores 2 replicas_check --config scale=check`).
+rule replicas_check:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        runs=lambda wc: [scene_path(s) for s in
+                         plan_runs.replicas_check_scenes(SCALE_PLAN, phi_J_of)],
+        code=ANALYSIS_SOURCES,
+    output:
+        csv=f"results/{SCALE}/replicas-check.csv",
+        md=f"results/{SCALE}/replicas-check.md",
+    log:
+        f"results/{SCALE}/logs/replicas-check.log",
+    params:
+        N_large=S["N_large"],
+        N=S["N"],
+    shell:
+        "$SHEARJAM_PYTHON -m analysis replicas-check --N-large {params.N_large}"
+        " --N {params.N} --csv {output.csv} --md {output.md} {input.runs} > {log} 2>&1"

@@ -120,6 +120,15 @@ $defs:
                    description: start each run from the steady state at the next higher rate}
       cost: {$ref: "#/$defs/cost"}
       accuracy: {$ref: "#/$defs/accuracy"}
+      replicas_check:
+        type: object
+        additionalProperties: false
+        required: [replicas]
+        description: >-
+          the replicas check (snakemake replicas_check): fig 11c's scenes once at
+          N_large and as this many replicas of N (docs/replicas.md)
+        properties:
+          replicas: {type: integer, minimum: 2, maximum: 999}
       replicas:
         type: object
         additionalProperties: false
