@@ -150,6 +150,26 @@ def _engine_speed(args):
     print(f"wrote {len(document['speeds'])} speeds into {args.out}")
 
 
+def _thread_speedup(args):
+    import yaml
+
+    from . import cost
+
+    with open(args.bench) as handle:
+        rows = cost.thread_speedups(handle)
+    with open(args.speed_file) as handle:
+        text = handle.read()
+    header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
+    document = yaml.safe_load(text)
+    document["thread_command"] = args.command
+    document["thread_machine"] = args.machine
+    document["thread_speedups"] = rows
+    with open(args.speed_file, "w") as handle:
+        handle.write(header + yaml.safe_dump(document, sort_keys=False, width=100))
+    cost.load_speed(args.speed_file)
+    print(f"wrote {len(rows)} thread speed-ups into {args.speed_file}")
+
+
 def _compare(args):
     import os
 
@@ -298,6 +318,15 @@ def main(argv=None):
                         "per other N, the main speed times the measured ratio")
     p.add_argument("--size-command", default=None, help="the bench command of --sizes")
     p.set_defaults(handler=_engine_speed)
+    p = sub.add_parser("thread-speedup",
+                       help="add measured speed-ups of several threads to a speed file")
+    p.add_argument("bench", help="JSON lines of python -m engine bench at one and at several "
+                                 "threads, from one run")
+    p.add_argument("--command", required=True, help="the bench command that was run")
+    p.add_argument("--machine", required=True, help="where it ran (CPU)")
+    p.add_argument("--speed-file", required=True,
+                   help="the speed file to update (workflow/engine_speed.yaml)")
+    p.set_defaults(handler=_thread_speedup)
     p = sub.add_parser("compare", help="our results against the study's reported values "
                                        "and trends (analysis/study.yaml)")
     p.add_argument("--runs", required=True, help="runs.nc, the set of every run (python -m analysis aggregate)")

@@ -96,6 +96,10 @@ class EngineSpeed:
 
     rows: tuple
     source: dict = dataclasses.field(default_factory=dict)
+    #: Measured speed-ups of several threads: ``(alpha, integrator, threads,
+    #: speed-up)``, the speed at ``threads`` over the speed at one thread,
+    #: both measured in one run (``thread_speedups`` of the speed file).
+    speedups: tuple = ()
 
     def __post_init__(self):
         context_N = int((self.source.get("context") or {}).get("N", REFERENCE_N))
@@ -151,10 +155,30 @@ class EngineSpeed:
                             f"{integrator} integrator")
         return {n: sorted(points) for n, points in by_size.items()}
 
-    def run_seconds(self, alpha, N, gammadot, dt, integrator, warmup_strain, strain):
-        """Expected CPU seconds of one run (module docstring)."""
+    def speedup(self, alpha, integrator, threads):
+        """How much faster ``threads`` threads run than one: 1 for one
+        thread; else the measured speed-ups at that thread count, of spheres
+        or of spheroids (interpolated in ``alpha``, constant beyond the
+        measured ones); None where none was measured."""
+        if int(threads) == 1:
+            return 1.0
+        sphere = float(alpha) == 1.0
+        points = sorted((a, s) for a, i, n, s in self.speedups
+                        if i == integrator and n == int(threads) and (a == 1.0) == sphere)
+        if not points:
+            return None
+        return _interpolate_alpha(float(alpha), points)
+
+    def run_seconds(self, alpha, N, gammadot, dt, integrator, warmup_strain, strain,
+                    threads=1):
+        """Expected wall seconds of one run on ``threads`` threads (module
+        docstring; its CPU time is ``threads`` times this)."""
+        speedup = self.speedup(alpha, integrator, threads)
+        if speedup is None:
+            raise CostError(f"engine speed: no measured speed-up of {threads} threads for "
+                            f"alpha {float(alpha):g} with the {integrator} integrator")
         return run_steps(gammadot, dt, warmup_strain, strain) * int(N) \
-            / self.speed(alpha, integrator, N)
+            / self.speed(alpha, integrator, N) / speedup
 
 
 def _interpolate_alpha(alpha, points):
@@ -196,7 +220,46 @@ def load_speed(path):
         raise CostError(f"engine speed: {path} has a speed that is not > 0")
     if any(n < 1 for _, _, _, n in rows):
         raise CostError(f"engine speed: {path} has an N that is not >= 1")
-    return EngineSpeed(rows, source)
+    try:
+        speedups = tuple((float(r["alpha"]), str(r["integrator"]), int(r["threads"]),
+                          float(r["speedup"]))
+                         for r in document.get("thread_speedups") or ())
+    except (KeyError, TypeError, ValueError) as error:
+        raise CostError(f"engine speed: {path}: thread_speedups needs alpha, integrator, "
+                        f"threads and speedup ({error})") from None
+    if any(n < 2 or not (s > 0 and math.isfinite(s)) for _, _, n, s in speedups):
+        raise CostError(f"engine speed: {path} has a thread speed-up that is not of >= 2 "
+                        "threads and > 0")
+    return EngineSpeed(rows, {k: v for k, v in source.items() if k != "thread_speedups"},
+                       speedups)
+
+
+def thread_speedups(bench_lines):
+    """``[{alpha, integrator, N, threads, speedup}]`` from ``engine bench``
+    JSON lines of one run at one and at several threads: per (alpha,
+    integrator, N) the mean speed at each thread count over the mean at one."""
+    measured = {}
+    for line in bench_lines:
+        line = line.strip()
+        if not line.startswith("{"):
+            continue
+        record = json.loads(line)
+        key = (float(record["alpha"]), str(record["integrator"]),
+               int(record.get("N", REFERENCE_N)))
+        measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
+            float(record["particle_steps_per_second"]))
+    rows = []
+    for (alpha, integrator, N), by_threads in sorted(measured.items()):
+        if 1 not in by_threads:
+            continue
+        one = float(np.mean(by_threads[1]))
+        rows.extend({"alpha": alpha, "integrator": integrator, "N": N, "threads": n,
+                     "speedup": float(f"{np.mean(v) / one:.3g}")}
+                    for n, v in sorted(by_threads.items()) if n > 1)
+    if not rows:
+        raise CostError("engine speed: no (alpha, integrator) measured at one thread and "
+                        "at several in the bench lines")
+    return rows
 
 
 def _bench_speeds(lines):
@@ -293,8 +356,10 @@ def _estimate_row(target, runs, speed):
     for run in runs:
         run_steps_ = run_steps(run["gammadot"], run["dt"], run["warmup_strain"],
                                run["strain"]) * int(run["N"])
-        cost = speed.run_seconds(run["alpha"], run["N"], run["gammadot"], run["dt"],
-                                 run["integrator"], run["warmup_strain"], run["strain"])
+        threads = int(run.get("threads", 1))
+        cost = threads * speed.run_seconds(run["alpha"], run["N"], run["gammadot"], run["dt"],
+                                           run["integrator"], run["warmup_strain"],
+                                           run["strain"], threads)
         steps += run_steps_
         seconds += cost
         longest = max(longest, cost)
@@ -308,7 +373,7 @@ def format_estimate(table, scale, speed, assumptions=(), critical_days=None):
     ``critical_days``: target -> the critical path of its runs in days
     (plan.schedule), a column where given."""
     critical_days = critical_days or {}
-    lines = [f"Expected CPU time of scale '{scale}' (one thread per run; "
+    lines = [f"Expected CPU time of scale '{scale}' (a run's threads times its wall time; "
              f"from measured engine speeds, nothing run):", ""]
     width = max(len(str(t)) for t in table["target"])
     lines.append(f"{'target':<{width}}  {'runs':>6}  {'particle-steps':>14}  "
@@ -351,9 +416,9 @@ def format_breakdown(runs, speed, key):
              f"{'by accuracy':>11}"]
     for value in sorted(groups):
         group = groups[value]
-        hours = sum(speed.run_seconds(r["alpha"], r["N"], r["gammadot"], r["dt"],
-                                      r["integrator"], r["warmup_strain"], r["strain"])
-                    for r in group) / 3600
+        hours = sum(int(r.get("threads", 1)) * speed.run_seconds(
+            r["alpha"], r["N"], r["gammadot"], r["dt"], r["integrator"], r["warmup_strain"],
+            r["strain"], int(r.get("threads", 1))) for r in group) / 3600
         warmup = float(np.mean([r["warmup_strain"] for r in group]))
         strain = float(np.mean([r["strain"] for r in group]))
         decided = sum(bool(r.get("accuracy")) for r in group)

@@ -243,3 +243,11 @@ def replicas_check_scenes(scale, phi_J):
     scenes = [Scene(a, phi_J(a), g, INF, scale.N) for a in scale.alphas_wz for g in scale.rates]
     large = [replace(s, N=scale.N_large) for s in scenes]
     return large + _replicated(scenes, int(block["replicas"]))
+
+
+def headline_scenes(scale, phi_J):
+    """The study's headline runs: the rate ladders at phi_J of the spheres
+    and of alpha = 1.02, down to the scale's lowest rate (what the study's
+    values at gammadot -> 0 rest on: docs/figures.md, figs 3c, 8, 9a, 11a/b).
+    They are fig 8's runs."""
+    return figure_scenes(scale, "fig8", phi_J)

@@ -46,6 +46,10 @@ class Scale:
     warmup_strain_chained: float
     production_strain: float
     replicas: dict = field(default_factory=lambda: dict.fromkeys(ROLES, 1))
+    #: The most threads a run may ask for, and from how many expected hours
+    #: on one thread it does (``threads`` of a scale; plan.schedule.threads_for).
+    most_threads: int = 1
+    threads_from_hours: float = math.inf
     settings: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -68,6 +72,9 @@ class Scale:
             warmup_strain_chained=float(settings.get("warmup_strain_chained",
                                                      settings["warmup_strain"])),
             production_strain=float(settings["production_strain"]), replicas=replicas,
+            most_threads=int((settings.get("threads") or {}).get("most", 1)),
+            threads_from_hours=float((settings.get("threads") or {}).get("from_hours",
+                                                                         math.inf)),
             settings=settings)
 
     def configured_phi_J(self, alpha):

@@ -21,6 +21,7 @@ are not counted.
 
 Tests: tests/test_plan.py (a chain, a fork, a join, the bounds).
 """
+import math
 from dataclasses import dataclass
 
 DAY = 86400.0
@@ -96,3 +97,19 @@ def makespan_bounds(core_seconds, critical_seconds, cores):
         raise ValueError(f"cores = {cores}: at least one core")
     spread = core_seconds / cores
     return max(critical_seconds, spread), spread + critical_seconds
+
+
+def threads_for(one_thread_seconds, speedup, most=1, from_seconds=math.inf):
+    """How many threads a run asks for: one, unless it is expected to take
+    more than ``from_seconds`` on one thread (the long runs, which make up
+    the critical path); then the count of at most ``most`` whose measured
+    ``speedup(n)`` (None: not measured) gives the shortest wall time, if
+    that is faster than one thread."""
+    if one_thread_seconds <= from_seconds:
+        return 1
+    best, best_speedup = 1, 1.0
+    for n in range(2, int(most) + 1):
+        s = speedup(n)
+        if s is not None and s > best_speedup:
+            best, best_speedup = n, s
+    return best

@@ -55,6 +55,46 @@ def test_speed_depends_on_N_through_measured_size_factors():
     assert speed.sizes() == [1024, 8192, 65536]
 
 
+def test_thread_speedups_shorten_the_wall_time_of_a_run():
+    """A run on n threads takes its one-thread time over the measured
+    speed-up (spheres and spheroids apart, interpolated in alpha); a thread
+    count that was not measured is an error, one thread always works."""
+    speed = cost.EngineSpeed(SPEED.rows, speedups=((1.0, "heun", 2, 0.8), (1.02, "heun", 2, 1.4),
+                                                   (2.0, "heun", 2, 1.6)))
+    assert speed.speedup(1.0, "heun", 1) == 1.0
+    assert speed.speedup(1.0, "heun", 2) == 0.8
+    assert speed.speedup(1.51, "heun", 2) == pytest.approx(1.5)
+    assert speed.speedup(1.5, "heun", 4) is None
+    one = speed.run_seconds(1.51, 1024, 1e-4, 0.1, "heun", 0.5, 1.0)
+    assert speed.run_seconds(1.51, 1024, 1e-4, 0.1, "heun", 0.5, 1.0, 2) == pytest.approx(
+        one / 1.5)
+    with pytest.raises(cost.CostError, match="no measured speed-up of 4 threads"):
+        speed.run_seconds(1.51, 1024, 1e-4, 0.1, "heun", 0.5, 1.0, 4)
+
+
+def test_thread_speedups_from_bench_lines_and_the_speed_file(tmp_path):
+    lines = [json.dumps({"alpha": a, "integrator": "heun", "N": 1024, "threads": t,
+                         "particle_steps_per_second": v})
+             for a, t, v in ((1.0, 1, 4e6), (1.0, 2, 3e6), (1.02, 1, 1e6), (1.02, 2, 1.4e6),
+                             (1.02, 2, 1.6e6), (2.0, 2, 9e5))] + ["not json"]
+    rows = cost.thread_speedups(lines)
+    assert rows == [{"alpha": 1.0, "integrator": "heun", "N": 1024, "threads": 2,
+                     "speedup": 0.75},
+                    {"alpha": 1.02, "integrator": "heun", "N": 1024, "threads": 2,
+                     "speedup": 1.5}]           # alpha 2.0 has no one-thread line
+    with pytest.raises(cost.CostError, match="no .* measured at one thread and at several"):
+        cost.thread_speedups(lines[-2:])
+    path = tmp_path / "speed.yaml"
+    path.write_text("speeds: [{alpha: 1.02, integrator: heun, N: 1024, "
+                    "particle_steps_per_second: 1.0e6}]\n"
+                    "thread_speedups: [{alpha: 1.02, integrator: heun, N: 1024, threads: 2, "
+                    "speedup: 1.5}]\n")
+    assert cost.load_speed(path).speedup(1.02, "heun", 2) == 1.5
+    path.write_text(path.read_text().replace("threads: 2", "threads: 1"))
+    with pytest.raises(cost.CostError, match="thread speed-up that is not of >= 2 threads"):
+        cost.load_speed(path)
+
+
 def test_speed_rows_without_N_take_the_context_N():
     speed = cost.EngineSpeed(((1.0, "heun", 4e6),), {"context": {"N": 2048}})
     assert speed.rows == ((1.0, "heun", 4e6, 2048),)

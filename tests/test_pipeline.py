@@ -232,15 +232,16 @@ def test_estimate_prints_cpu_hours_without_running_anything(tmp_path):
     for line in out.stdout.splitlines():
         parts = line.split()
         if (len(parts) in (5, 6) and parts[1].isdigit()
-                and parts[0] in set(FIGURES) | {"cost", "total"}):
+                and parts[0] in set(FIGURES) | {"cost", "total", "headline"}):
             rows[parts[0]] = (int(parts[1]), float(parts[3]))
             if len(parts) == 6:
                 critical[parts[0]] = float(parts[5])
     assert set(FIGURES) | {"cost", "total"} <= set(rows), out.stdout[-3000:]
     # the critical path: of every figure (not of the cost study), the
     # whole scale's no shorter than any figure's, printed with its runs
-    assert set(critical) == set(FIGURES) | {"total"}, out.stdout[-3000:]
+    assert set(critical) == set(FIGURES) | {"total", "headline"}, out.stdout[-3000:]
     assert critical["total"] == max(critical.values())
+    assert rows["headline"] == rows["fig8"] and critical["headline"] == critical["fig8"]
     assert "critical path" in out.stdout and "Make-span on P cores" in out.stdout
     runs, hours = rows.pop("total")
     assert max(h for _, h in rows.values()) <= hours <= sum(h for _, h in rows.values())

@@ -224,3 +224,15 @@ def test_the_quick_scales_critical_path_is_its_longest_chain():
     assert [s.gammadot for s in path.runs] == sorted(quick.rates, reverse=True)
     assert {s.N for s in path.runs} == {512}
     assert path.seconds == pytest.approx(sum(512 / g for g in quick.rates))
+
+
+def test_long_runs_ask_for_the_threads_that_pay():
+    speedups = {2: 1.45, 3: None, 4: 1.3}.get
+    assert schedule.threads_for(10.0, speedups, most=4, from_seconds=100.0) == 1   # short
+    assert schedule.threads_for(1e3, speedups, most=4, from_seconds=100.0) == 2    # best
+    assert schedule.threads_for(1e3, speedups, most=1, from_seconds=100.0) == 1
+    assert schedule.threads_for(1e3, {2: 0.76}.get, most=2, from_seconds=0.0) == 1  # no gain
+    assert schedule.threads_for(1e3, speedups, most=4) == 1                         # no policy
+    assert scale().most_threads == 1
+    paper = scale("paper", threads={"most": 2, "from_hours": 24})
+    assert (paper.most_threads, paper.threads_from_hours) == (2, 24.0)

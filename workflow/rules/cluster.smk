@@ -7,6 +7,7 @@ import math
 import os
 
 from analysis import cost as cost_model
+from plan import schedule as plan_schedule
 
 
 # Measured engine speed (particle-steps per CPU second), one file for every
@@ -21,19 +22,30 @@ SPEED = cost_model.load_speed(ENGINE_SPEED_FILE if os.path.isabs(ENGINE_SPEED_FI
 SLURM_MAX_RUNTIME = config["slurm_max_runtime"]
 
 
-def strain_seconds(wildcards, warmup, strain):
-    """Expected CPU seconds of a grid run of ``warmup`` + ``strain``
-    (analysis.cost: steps times N over the measured speed)."""
+def strain_seconds(wildcards, warmup, strain, threads=1):
+    """Expected wall seconds of a grid run of ``warmup`` + ``strain`` on
+    ``threads`` threads (analysis.cost: steps times N over the measured
+    speed and speed-up)."""
     return SPEED.run_seconds(
         float(wildcards.alpha), int(wildcards.N), float(wildcards.gammadot), S["dt"],
-        S["integrator"], warmup, strain)
+        S["integrator"], warmup, strain, threads)
+
+
+def run_threads(wildcards):
+    """Threads of a grid run's jobs (plan.schedule.threads_for): more than
+    one only for a run longer than the scale's threads.from_hours on one
+    thread, where two or more measured threads pay."""
+    seconds = strain_seconds(wildcards, *longest_strains(wildcards))
+    return plan_schedule.threads_for(
+        seconds, lambda n: SPEED.speedup(float(wildcards.alpha), S["integrator"], n),
+        SCALE_PLAN.most_threads, 3600 * SCALE_PLAN.threads_from_hours)
 
 
 def longest_run_seconds(wildcards):
-    """CPU seconds of one run of the grid at the longest strains it may take
-    (accuracy.smk, longest_strains: the planned ones where they are fixed):
-    what its jobs ask for and what its segments cut."""
-    return strain_seconds(wildcards, *longest_strains(wildcards))
+    """Wall seconds of one run of the grid at the longest strains it may
+    take (accuracy.smk, longest_strains: the planned ones where they are
+    fixed) on its threads: what its jobs ask for and what its segments cut."""
+    return strain_seconds(wildcards, *longest_strains(wildcards), run_threads(wildcards))
 
 
 def segments_for(seconds):

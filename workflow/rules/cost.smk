@@ -105,6 +105,15 @@ rule cost:
         f"results/{SCALE}/figures/cost.png",
 
 
+# The study's headline (docs/replicas.md, README): the ladders at phi_J of
+# alpha 1.00 and 1.02 (plan.runs.headline_scenes: fig 8's runs), their fits
+# to gammadot -> 0 and fig 8.
+rule headline:
+    input:
+        f"results/{SCALE}/datasets/fig8-extrapolations.nc",
+        f"results/{SCALE}/figures/fig8.pdf",
+
+
 rule estimate:
     localrule: True
     log:

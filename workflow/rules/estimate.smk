@@ -8,7 +8,6 @@ import math
 import os
 
 from analysis import cost as cost_model
-from plan import schedule as plan_schedule
 
 #: Cluster sizes (cores) the estimate gives the make-span for.
 ESTIMATE_CORES = (32, 256, 1024, 4096)
@@ -18,10 +17,15 @@ def run_settings(scene):
     """The settings of a grid run as planned (for the estimate)."""
     warmup, strain, by_accuracy = plan_strains.planned_strains(SCALE_PLAN, scene,
                                                                expected_production)
+    one_thread = SPEED.run_seconds(scene.alpha, scene.N, scene.gammadot, S["dt"],
+                                   S["integrator"], warmup, strain)
+    threads = plan_schedule.threads_for(
+        one_thread, lambda n: SPEED.speedup(scene.alpha, S["integrator"], n),
+        SCALE_PLAN.most_threads, 3600 * SCALE_PLAN.threads_from_hours)
     return {"path": scene_path(scene), "scene": scene, "alpha": scene.alpha,
             "phi": scene.phi, "gammadot": scene.gammadot, "mu": scene.mu, "N": int(scene.N),
             "dt": S["dt"], "integrator": S["integrator"], "warmup_strain": warmup,
-            "strain": strain, "accuracy": by_accuracy}
+            "strain": strain, "accuracy": by_accuracy, "threads": threads}
 
 
 def undetermined_alphas():
@@ -70,12 +74,14 @@ def waits_for(scene):
 
 
 def run_hours(run):
+    """Expected wall hours of a planned run on its threads."""
     return SPEED.run_seconds(run["alpha"], run["N"], run["gammadot"], run["dt"],
-                             run["integrator"], run["warmup_strain"], run["strain"]) / 3600
+                             run["integrator"], run["warmup_strain"], run["strain"],
+                             run["threads"]) / 3600
 
 
 def critical_path(runs):
-    """The critical path of ``runs`` (plan.schedule), one thread a run."""
+    """The critical path of ``runs`` (plan.schedule), each on its threads."""
     hours = {run["scene"]: run_hours(run) for run in runs}
     return plan_schedule.critical_path(
         list(hours), waits_for,
@@ -87,14 +93,19 @@ def wall_time_text(grid):
     """The critical path of the whole scale, its runs, and the make-span
     bounds on a few cluster sizes (text)."""
     path = critical_path(grid)
-    core_hours = sum(run_hours(run) for run in grid)
-    lines = [f"Wall time (one thread a run; queue waits not counted): critical path "
+    core_hours = sum(run["threads"] * run_hours(run) for run in grid)
+    policy = (f"runs over {SCALE_PLAN.threads_from_hours:g} hours on one thread on up to "
+              f"{SCALE_PLAN.most_threads} threads, by their measured speed-up"
+              if SCALE_PLAN.most_threads > 1 else "one thread a run")
+    lines = [f"Wall time ({policy}; queue waits not counted): critical path "
              f"{path.seconds / 3600:.4g} hours = {path.days:.3g} days, {len(path.runs)} runs "
              "one after another:"]
     for scene in path.runs:
-        hours = run_hours(run_settings(scene))
+        run = run_settings(scene)
+        hours = run_hours(run)
         jobs = segments_for(3600 * hours)
-        lines.append(f"    {scene_path(scene)}  {hours:.4g} h in {jobs} job{'s' * (jobs > 1)}")
+        lines.append(f"    {scene_path(scene)}  {hours:.4g} h on {run['threads']} "
+                     f"thread{'s' * (run['threads'] > 1)} in {jobs} job{'s' * (jobs > 1)}")
     lines.append("Make-span on P cores (no schedule is faster than the first, a greedy "
                  "one is no slower than the second):")
     for cores in ESTIMATE_CORES:
@@ -108,6 +119,8 @@ def estimate_text():
     """Expected CPU hours and critical path of every figure, the study and
     the whole scale."""
     plan = {figure: figure_plan(figure) for figure in FIGURES}
+    plan["headline"] = [run_settings(s) for s in plan_runs.with_chains(
+        SCALE_PLAN, plan_runs.headline_scenes(SCALE_PLAN, estimated_phi_J))]
     critical = {figure: critical_path(runs).days for figure, runs in plan.items()}
     reference = {"paths": cost_paths(cost_settings()), "settings": cost_settings()}
     plan["cost"] = [run for p in cost_plan() + [reference] for run in cost_run_settings(p)]

@@ -37,7 +37,7 @@ rule run:
         f"results/{{scale}}/logs/runs/{RUN_NAME}.log",
     benchmark:
         f"results/{{scale}}/benchmarks/runs/{RUN_NAME}.tsv"
-    threads: 1
+    threads: run_threads
     group:
         short_run_group
     resources:
@@ -63,7 +63,7 @@ rule run_segment:
         f"results/{{scale}}/logs/runs/{RUN_NAME}.segment~{{segment}}-of-{{segments}}.log",
     benchmark:
         f"results/{{scale}}/benchmarks/runs/{RUN_NAME}.segment~{{segment}}-of-{{segments}}.tsv"
-    threads: 1
+    threads: run_threads
     resources:
         runtime=expected_minutes,
         mem_mb=run_mem_mb,

@@ -120,6 +120,17 @@ $defs:
                    description: start each run from the steady state at the next higher rate}
       cost: {$ref: "#/$defs/cost"}
       accuracy: {$ref: "#/$defs/accuracy"}
+      threads:
+        type: object
+        additionalProperties: false
+        required: [most, from_hours]
+        description: >-
+          threads of the long runs: a run expected to take more than from_hours on
+          one thread asks for the count of at most `most` whose measured speed-up
+          (thread_speedups of the speed file) is best; every other run, one
+        properties:
+          most: {type: integer, minimum: 1, maximum: 64}
+          from_hours: {type: number, minimum: 0}
       replicas_check:
         type: object
         additionalProperties: false
