@@ -29,7 +29,8 @@ import math
 import numpy as np
 
 from .aggregate import SCENE_COORDINATES, select
-from .jamming import _weighted_polyfit
+from .lsq import weighted_least_squares as _weighted_fit
+from .lsq import weighted_polyfit as _weighted_polyfit
 
 COLUMNS = ("id", "quantity", "where", "study", "ours", "ours_err", "gammadot_range", "N",
            "verdict", "note")
@@ -578,16 +579,6 @@ def _test_extremum(check, items, peak):
            f"{'max' if peak else 'min'}; study {check.at:g}, window {lo:g}..{hi:g}); "
            f"stands out from the ends by {sig[0]:.1f} and {sig[1]:.1f} err")
     return inside and stands, f"{xs[k]:g}", "", how
-
-
-def _weighted_fit(X, y, s):
-    """Weighted least squares ``y = X c`` with absolute errors ``s``:
-    ``(c, cov, chi2)``."""
-    Xw, yw = X / s[:, None], y / s
-    coef, *_ = np.linalg.lstsq(Xw, yw, rcond=None)
-    cov = np.linalg.pinv(Xw.T @ Xw)
-    resid = yw - Xw @ coef
-    return coef, cov, float(resid @ resid)
 
 
 def _test_kink(check, items):

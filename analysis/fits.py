@@ -44,6 +44,8 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import OptimizeWarning, curve_fit
 
+from .lsq import weighted_least_squares
+
 #: Fewest points a fit of three parameters is allowed on (leaves dof >= 1).
 MIN_POINTS = 4
 
@@ -60,6 +62,21 @@ PARAMS = ("Q0", "a", "b")
 #: 11) and gRT for the study's -gRT0 (analysis/study.yaml, S7).
 EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot", "p",
                 "gRT")
+
+
+#: The variables of the fit of a quantity ``X`` in ``extrapolations.nc``, by
+#: suffix: ``X_0``, ``X_0_err``, ... (:func:`fit_dataset`, :func:`fit_variable`).
+FIT_PARTS = ("0", "0_err", "a", "a_err", "b", "b_err", "cov", "chi2", "dof", "n",
+             "converged")
+
+
+def fit_variable(name, part):
+    """The name of the variable holding part ``part`` (of ``FIT_PARTS``) of
+    the fit of ``name`` in ``extrapolations.nc``: ``fit_variable("W", "0")``
+    is ``W_0``."""
+    if part not in FIT_PARTS:
+        raise ValueError(f"no fit part {part!r}: one of {', '.join(FIT_PARTS)}")
+    return f"{name}_{part}"
 
 
 def power_law(gammadot, Q0, a, b):
@@ -130,10 +147,8 @@ def _validate(gammadot, Q, Q_err):
 
 def _linear_at_fixed_b(x, y, s, b):
     """Weighted least squares for (Q0, A) at fixed b; returns (Q0, A, chi2)."""
-    design = np.stack([np.ones_like(x), x**b], axis=1) / s[:, None]
-    coef, *_ = np.linalg.lstsq(design, y / s, rcond=None)
-    resid = y / s - design @ coef
-    return coef[0], coef[1], float(resid @ resid)
+    coef, _, chi2 = weighted_least_squares(np.stack([np.ones_like(x), x**b], axis=1), y, s)
+    return coef[0], coef[1], chi2
 
 
 def fit_power_law(gammadot, Q, Q_err, b_bounds=B_BOUNDS):
@@ -299,7 +314,7 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
         long_name = ds[name].attrs.get("long_name", name)
 
         def put(key, data, unit, text, dims=other):
-            out[f"{name}_{key}"] = xr.DataArray(
+            out[fit_variable(name, key)] = xr.DataArray(
                 data.reshape(shape + data.shape[1:]), dims=dims, coords=coords,
                 attrs={"units": unit, "long_name": text})
 

@@ -76,6 +76,8 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .lsq import weighted_polyfit
+
 #: Fewest shear rates a local quadratic fit is allowed on (dof >= 1).
 MIN_RATES = 4
 
@@ -87,21 +89,6 @@ WINDOW = 1
 
 #: Default degree of the polynomial interpolating a crossing (1: linear).
 DEGREE = 1
-
-
-def _weighted_polyfit(x, y, s, degree):
-    """Weighted least squares ``y = sum_k c_k x^k``, errors ``s`` absolute.
-
-    Returns ``(coef, cov, chi2)``, ``coef`` in increasing powers,
-    ``cov = (X^T W X)^-1``.
-    """
-    X = np.vander(x, degree + 1, increasing=True)
-    Xw = X / s[:, None]
-    yw = y / s
-    coef, *_ = np.linalg.lstsq(Xw, yw, rcond=None)
-    cov = np.linalg.inv(Xw.T @ Xw)
-    resid = yw - Xw @ coef
-    return coef, cov, float(resid @ resid)
 
 
 @dataclass(frozen=True)
@@ -167,8 +154,8 @@ def local_exponents(phi, gammadot, p, p_err, n_lowest=N_LOWEST):
         sy = s[i, keep] / p[i, keep]
         w = 1.0 / sy**2
         Lc = L - np.sum(w * L) / np.sum(w)   # centred: slope and level uncorrelated
-        lin, lin_cov, _ = _weighted_polyfit(Lc, y, sy, 1)
-        quad, quad_cov, _ = _weighted_polyfit(Lc, y, sy, 2)
+        lin, lin_cov, _ = weighted_polyfit(Lc, y, sy, 1)
+        quad, quad_cov, _ = weighted_polyfit(Lc, y, sy, 2)
         rows.append((phi[i], lin[1], np.sqrt(lin_cov[1, 1]),
                      2.0 * quad[2], 2.0 * np.sqrt(quad_cov[2, 2]), keep.size))
     if len(rows) < 2:
@@ -203,7 +190,7 @@ def _fit_root(x, y, y_err, idx, rising, degree, near):
     """
     deg = min(degree, idx.size - 1)
     xm = x[idx].mean()
-    coef, cov, chi2 = _weighted_polyfit(x[idx] - xm, y[idx], y_err[idx], deg)
+    coef, cov, chi2 = weighted_polyfit(x[idx] - xm, y[idx], y_err[idx], deg)
     poly = np.polynomial.Polynomial(coef)
     dpoly = poly.deriv()
     roots = poly.roots()
@@ -261,7 +248,7 @@ def _line_value(x, y, y_err, used, x0):
     Returns ``(value, error, slope)``; the error is Birge-inflated as above.
     """
     xm = x[used].mean()
-    coef, cov, chi2 = _weighted_polyfit(x[used] - xm, y[used], y_err[used], 1)
+    coef, cov, chi2 = weighted_polyfit(x[used] - xm, y[used], y_err[used], 1)
     grad = np.array([1.0, x0 - xm])
     dof = used.size - 2
     birge = max(1.0, chi2 / dof) if dof > 0 else 1.0
