@@ -62,7 +62,8 @@ def _phi_j(args):
             {"phi_J": ("alpha", [value]), "phi_J_err": ("alpha", [np.nan]),
              "q": ("alpha", [np.nan]), "q_err": ("alpha", [np.nan]),
              "method": ("alpha", np.array(["configured"], dtype=object)),
-             "configured": ("alpha", [True])}, coords={"alpha": [alpha]})
+             "configured": ("alpha", [True]), "gammadot_lowest": ("alpha", [np.nan]),
+             "gammadot_highest": ("alpha", [np.nan])}, coords={"alpha": [alpha]})
     else:
         if not args.runs:
             raise ValueError(f"phi-j: no runs given to determine phi_J at alpha = {alpha:g}")
@@ -72,10 +73,19 @@ def _phi_j(args):
             [d for d in grid["p"].dims if d != "N"]).values)))
         result = jamming_dataset(grid[["p", "p_err"]], reference_alpha=1.0,
                                  configured=configured).sel(alpha=[alpha])
+        # the shear rates behind the value (the comparison's regime gate, A5)
+        p = grid["p"].sel(alpha=alpha, method="nearest")
+        rates = grid["gammadot"].values[np.isfinite(p).any("phi").values]
+        result["gammadot_lowest"] = ("alpha", [float(rates.min()) if rates.size else np.nan])
+        result["gammadot_highest"] = ("alpha", [float(rates.max()) if rates.size else np.nan])
     # A determined value is rounded to the run grid (0.001); a configured one
     # is run as configured.
     used = result["phi_J"].values if bool(result["configured"].values[0]) \
         else np.round(result["phi_J"].values, 3)
+    for end in ("lowest", "highest"):
+        result[f"gammadot_{end}"].attrs = {
+            "units": "1/t0", "long_name": f"{end} shear rate of the runs behind phi_J (nan: "
+                                          "configured)"}
     result["phi_J_used"] = ("alpha", used)
     result["phi_J_used"].attrs = {"units": "1", "long_name": "phi_J used for runs (configured: "
                                   "as configured; determined: rounded to 0.001)"}
@@ -163,7 +173,7 @@ def _compare(args):
     data = compare.Datasets(runs, extrapolations, phi_J,
                             names=(args.runs, args.extrapolations, args.phi_j))
     rows = compare.compare(reference, data)
-    text = compare.markdown(rows, args.scale, reference, data.rates(), data.N,
+    text = compare.markdown(rows, args.scale, reference, data.rates, data.N,
                             inputs=[args.runs, args.extrapolations, args.phi_j])
     for path in (args.csv, args.md):
         folder = os.path.dirname(path) or "."
@@ -180,11 +190,8 @@ def _compare(args):
         for tmp in (tmp_csv, tmp_md):
             if os.path.exists(tmp):
                 os.remove(tmp)
-    counts = {}
-    for row in rows:
-        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
-    print(f"compared {len(rows)} rows ({', '.join(f'{n} {v}' for v, n in counts.items())}) "
-          f"into {args.csv} and {args.md}")
+    print(f"compared {len(rows)} rows ({compare.summary(rows)}) into {args.csv} and "
+          f"{args.md}")
 
 
 def _accuracy(args):

@@ -11,13 +11,20 @@ Every problem is a :class:`StudyError` naming the row and the key.
 """
 from dataclasses import dataclass
 import math
+import re
 from importlib import resources
 from pathlib import Path
 
 #: Test kinds and what their ``study`` entry is.
-NUMBER_TESTS = ("equal", "above", "below")
+NUMBER_TESTS = ("equal", "above", "below", "departs")
 INTERVAL_TESTS = ("within", "peak", "trough", "kink")
 TESTS = NUMBER_TESTS + INTERVAL_TESTS + ("slope",)
+#: Tests of values the study reports (not bounds or shapes): their tolerance
+#: takes half a unit of the study's last printed digit where that is larger
+#: than the relative rule.
+ROUNDED_TESTS = ("equal", "within", "departs")
+#: The relative part of a number's tolerance unless a check says otherwise.
+RELATIVE = 0.05
 SOURCES = ("runs", "extrapolated", "phi_J")
 RATE_CHOICES = ("all", "lowest", "highest", "lowest_common")
 NEED_KEYS = ("max_rate", "lowest_rate_max", "highest_rate_min", "why")
@@ -26,7 +33,10 @@ SELECT_KEYS = {"from", "variable", "sign", "alpha", "alpha_min", "alpha_max", "p
                "configured"}
 ROW_KEYS = {"id", "kind", "quantity", "where", "measured", "stated", "stated_in", "needs",
             "checks"}
-CHECK_KEYS = {"label", "study", "at", "test", "margin", "x", "values", "needs"}
+CHECK_KEYS = {"label", "study", "at", "test", "margin", "x", "values", "needs", "printed",
+              "unit", "relative"}
+#: A number as the study prints it (its digits give its rounding).
+PRINTED_NUMBER = re.compile(r"\d+(?:\.(\d+))?")
 
 
 class StudyError(ValueError):
@@ -47,6 +57,28 @@ class Check:
     margin: str = "rule"
     x: str = "alpha"
     at: float = math.nan
+    #: the study's number as it prints it ("≈ 0.11"), "" where the study
+    #: value is our reading of a statement
+    printed: str = ""
+    #: the unit of the study's last printed digit (0: exact or not printed)
+    unit: float = 0.0
+    #: the relative part of the tolerance
+    relative: float = RELATIVE
+
+    def unreached(self, rates):
+        """Why the shear rates behind one of our numbers do not reach the
+        regime this check needs (``lowest_rate_max``, ``highest_rate_min``):
+        short facts, [] where they do or where there are no rates."""
+        rates = [float(g) for g in rates if math.isfinite(g)]
+        needs, out = self.needs, []
+        if not rates:
+            return out
+        if "lowest_rate_max" in needs and min(rates) > needs["lowest_rate_max"] * (1 + 1e-9):
+            out.append(f"lowest rate {min(rates):.0e} > {needs['lowest_rate_max']:.0e}")
+        if "highest_rate_min" in needs and \
+                max(rates) < needs["highest_rate_min"] * (1 - 1e-9):
+            out.append(f"highest rate {max(rates):.0e} < {needs['highest_rate_min']:.0e}")
+        return out
 
 
 @dataclass(frozen=True)
@@ -82,10 +114,15 @@ class Study:
         """The study's number for ``variable`` in row ``row_id``, in the sign
         convention of the dataset variable (a row stating ``-gRT0 = 0.045``
         gives ``-0.045`` for ``gRT``)."""
+        check = self.check(row_id, variable)
+        return float(check.study) * float(check.values.get("sign", 1))
+
+    def check(self, row_id, variable):
+        """The check of row ``row_id`` that compares ``variable`` with a
+        number of the study (test ``equal``)."""
         for check in self.row(row_id).checks:
-            values = check.values
-            if values.get("variable") == variable and check.test in NUMBER_TESTS:
-                return float(check.study) * float(values.get("sign", 1))
+            if check.values.get("variable") == variable and check.test == "equal":
+                return check
         raise StudyError(f"study: row {row_id} has no number for {variable!r}")
 
 
@@ -202,13 +239,59 @@ def _check(raw, row_needs, where):
     margin = raw.get("margin", "rule")
     if margin not in ("rule", "significant"):
         raise StudyError(f"study: {where}.margin must be rule or significant")
+    if margin == "significant" and test not in ("above", "below", "within"):
+        raise StudyError(f"study: {where}.margin applies to above, below and within only")
+    printed = raw.get("printed", "")
+    if not isinstance(printed, str):
+        raise StudyError(f"study: {where}.printed must be a string (the study's words)")
+    if margin == "significant" and "unit" in raw:
+        raise StudyError(f"study: {where}.unit does not apply with margin: significant")
+    unit = _unit(raw, test, study, printed, where) if margin == "rule" else 0.0
+    relative = _number(raw.get("relative", RELATIVE), f"{where}.relative")
+    if not 0 <= relative < 1:
+        raise StudyError(f"study: {where}.relative must be in [0, 1)")
     x = raw.get("x", "alpha")
     if x not in ("alpha", "phi", "log_rate"):
         raise StudyError(f"study: {where}.x must be alpha, phi or log_rate")
     _check_select(raw["values"], f"{where}.values")
     needs = {**row_needs, **_needs(raw.get("needs"), where)}
     return Check(label=str(raw["label"]), study=study, test=test, values=raw["values"],
-                 needs=needs, margin=margin, x=x, at=at)
+                 needs=needs, margin=margin, x=x, at=at, printed=printed, unit=unit,
+                 relative=relative)
+
+
+def _decimals_unit(token):
+    """The unit of the last digit of a printed number: 0.04 -> 0.01, 5 -> 1."""
+    decimals = PRINTED_NUMBER.fullmatch(token).group(1)
+    return 10.0 ** -len(decimals) if decimals else 1.0
+
+
+def _unit(raw, test, study, printed, where):
+    """The unit of the study's last printed digit for a check: ``unit`` as
+    given, else read from ``printed`` (each of the study's numbers must stand
+    there), else 0 (our reading of a statement: the relative rule alone)."""
+    if "unit" in raw:
+        unit = _number(raw["unit"], f"{where}.unit")
+        if unit < 0:
+            raise StudyError(f"study: {where}.unit must be >= 0")
+    elif printed and test in ROUNDED_TESTS:
+        tokens = [m.group(0) for m in PRINTED_NUMBER.finditer(printed)]
+        units = []
+        for number in (study if isinstance(study, tuple) else (study,)):
+            hits = [tok for tok in tokens if math.isclose(float(tok), abs(number),
+                                                          rel_tol=1e-12, abs_tol=1e-15)]
+            if not hits:
+                raise StudyError(f"study: {where}.printed {printed!r} does not show the "
+                                 f"study's number {number:g}: give unit (that of its last "
+                                 "printed digit, 0 if exact)")
+            units.append(_decimals_unit(hits[0]))
+        return max(units)
+    else:
+        return 0.0
+    if unit and test not in ROUNDED_TESTS:
+        raise StudyError(f"study: {where}.unit applies to {', '.join(ROUNDED_TESTS)} only "
+                         "(a bound or a shape is not a rounded number)")
+    return unit
 
 
 def load(path=None):
