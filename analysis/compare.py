@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from . import datasets
+from .datasets import rate_range, rate_text
 from .lsq import weighted_least_squares, weighted_polyfit
 from .study import RELATIVE
 
@@ -219,17 +220,6 @@ class Datasets(datasets.Datasets):
         return [a for a in values if lo - 1e-9 <= a <= hi + 1e-9]
 
 
-def _fmt_rate(g):
-    return f"{g:.0e}"
-
-
-def rate_range(rates):
-    rates = sorted(set(float(g) for g in rates if np.isfinite(g)))
-    if not rates:
-        return ""
-    if len(rates) == 1:
-        return _fmt_rate(rates[0])
-    return f"{_fmt_rate(rates[0])}..{_fmt_rate(rates[-1])}"
 
 
 def _phi_ok(phi, spec):
@@ -805,17 +795,17 @@ def _regime_problems(check, gathered):
             continue
         pick = min if end == "lowest" else max
         sign = ">" if end == "lowest" else "<"
-        at = ", ".join(f"{name} ({_fmt_rate(pick(rates))})" for name, rates in failing)
+        at = ", ".join(f"{name} ({rate_text(pick(rates))})" for name, rates in failing)
         if len(failing) == len(groups):
             at = f"all {len(groups)}: {at}" if len(groups) <= 4 else \
                 f"all {len(groups)} ({names[0]} .. {names[-1]}), at best " \
-                f"{_fmt_rate(pick(g for _, rates in failing for g in rates))}"
-        problems.append(f"{end} rate {sign} {_fmt_rate(check.needs[need])} at {at}"
+                f"{rate_text(pick(g for _, rates in failing for g in rates))}"
+        problems.append(f"{end} rate {sign} {rate_text(check.needs[need])} at {at}"
                         + ("" if len(failing) == len(groups)
                            else f" ({len(failing)} of {len(groups)})"))
     if gathered.outside and not problems:
         rates = [g for i in gathered.items for g in i.rates]
-        problems.append(f"no run at or below {_fmt_rate(check.needs['max_rate'])} (ours: "
+        problems.append(f"no run at or below {rate_text(check.needs['max_rate'])} (ours: "
                         f"{rate_range(rates)})")
     if problems and check.needs.get("why"):
         problems[-1] += f" ({check.needs['why']})"

@@ -62,6 +62,21 @@ def _range_text(lo, hi):
     return f"{lo:g}..{hi:g}"
 
 
+def rate_text(gammadot):
+    """A shear rate as the tables and notes print it (1e-04)."""
+    return f"{gammadot:.0e}"
+
+
+def rate_range(rates):
+    """Shear rates as a range (1e-04..1e-02), one rate alone, or ""."""
+    rates = sorted(set(float(g) for g in rates if np.isfinite(g)))
+    if not rates:
+        return ""
+    if len(rates) == 1:
+        return rate_text(rates[0])
+    return f"{rate_text(rates[0])}..{rate_text(rates[-1])}"
+
+
 @dataclasses.dataclass(frozen=True)
 class Fit:
     """The fit ``Q0 + a gammadot^b`` of ``variable`` at one scene, from

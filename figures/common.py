@@ -2,7 +2,9 @@
 
 A figure module has one function, ``draw(data) -> matplotlib Figure``, where
 ``data`` is a ``FigureData``: the aggregated runs, their extrapolations and
-the jamming densities. Figures only read these datasets.
+the jamming densities, read by ``analysis.datasets`` (the reader of the
+comparison too: a point by scene, phi_J, a fit with its curve and its
+rates). Figures only read these datasets.
 
 Visual language: shear rates coloured from low (dark) to high (light) on one
 log-scaled colour map in every figure; one marker per aspect ratio, the same
@@ -11,14 +13,20 @@ vertical lines at phi_J; panel letters (a), (b), ... above the axes (clear of
 the data); legends and printed values placed clear of the data; log axes that
 span less than a decade labelled in plain numbers; widths for a two-column
 paper; vector PDF plus PNG. Curves that are one per aspect ratio (not per
-rate) take ``alpha_color``. Extrapolated values: filled with error bars where
-the fit converged, open (and dotted fit curves) where it did not. The
+rate) take ``alpha_color``. Extrapolated values claim no more than the
+comparison does: drawn (filled, with error bars) or printed only where the
+fit is usable (converged, inside the quantity's physical range, an error
+narrower than it: ``analysis.datasets.Fit.problem``), always with the rates
+of the fit, and marked as not the study's gammadot -> 0 value where the
+comparison's gate (the study file's ``needs``) says the regime is not
+reached; where no fit is usable, the value at the lowest rate reached is
+drawn open and labelled so, and fit curves are dotted. Tick labels carry no
+offset. The
 study's published values (analysis/study.yaml) are grey stars labelled
 "study" (``study_mark``), on the left edge of a rate axis for a value at
 gammadot -> 0. A panel whose data the scale did not produce says so instead
 of failing.
 """
-import dataclasses
 import functools
 import math
 
@@ -31,6 +39,8 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 import xarray as xr  # noqa: E402
+
+from analysis.datasets import Datasets, load, rate_range  # noqa: E402,F401
 
 from . import spec  # noqa: E402
 
@@ -73,55 +83,17 @@ LABELS_0 = {
 NO_DATA = "no data at this scale"
 
 plt.rcParams.update({
+    "axes.formatter.useoffset": False,  # plain tick labels, never "+2.25" offsets
     "font.size": 8, "axes.labelsize": 9, "legend.fontsize": 6.5,
     "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.markersize": 3.5,
     "errorbar.capsize": 1.5, "savefig.dpi": 200, "figure.dpi": 100,
 })
 
 
-@dataclasses.dataclass
-class FigureData:
-    runs: xr.Dataset
-    extrapolations: xr.Dataset
-    phi_J: xr.Dataset
-
-    @property
-    def rates(self):
-        return np.unique(self.runs["gammadot"].values)
-
-    def phi_J_of(self, alpha):
-        """The phi_J(alpha) the runs used (rounded to the run grid), or None."""
-        if "alpha" not in self.phi_J.dims:
-            return None
-        match = np.isclose(self.phi_J["alpha"].values, alpha)
-        if not match.any():
-            return None
-        return float(self.phi_J["phi_J_used"].values[match][0])
-
-    def select(self, **scene):
-        """Runs matching the scene values (mu defaults to inf, N to the most
-        common N), sorted by shear rate."""
-        from analysis.aggregate import select
-
-        scene.setdefault("mu", math.inf)
-        if "N" not in scene:
-            values, counts = np.unique(self.runs["N"].values, return_counts=True)
-            scene["N"] = int(values[np.argmax(counts)]) if values.size else 0
-        return select(self.runs, **scene)
-
-
-def load(runs_path, extrapolations_path, phi_J_paths):
-    from analysis.aggregate import open_runs
-
-    runs = open_runs(runs_path)
-    with xr.open_dataset(extrapolations_path, engine="netcdf4") as ex:
-        ex = ex.load()
-    parts = []
-    for path in phi_J_paths:
-        with xr.open_dataset(path, engine="netcdf4") as part:
-            parts.append(part.load())
-    phi_J = xr.concat(parts, dim="alpha") if parts else xr.Dataset()
-    return FigureData(runs, ex, phi_J)
+#: The three datasets a figure reads (analysis.datasets, the reader the
+#: comparison uses too): ``runs``, ``extrapolations``, ``phi_J``; ``rates``,
+#: ``select``, ``phi_J_of``, ``fit``.
+FigureData = Datasets
 
 
 def rate_color(gammadot, rates):
@@ -284,8 +256,7 @@ def study_mark(ax, y, x=None, label="study", color=STUDY_COLOR):
     """The study's published value as a star with a black edge, labelled
     ``label`` (which starts with "study"): at ``(x, y)``, or, with ``x``
     None, on the left edge of the panel (the gammadot -> 0 end of a rate
-    axis). A y range already fixed (``plot_extrapolated`` clipping runaway
-    fits) is widened to show it."""
+    axis). A y range already fixed is widened to show it."""
     if not ax.get_autoscaley_on():
         lo, hi = ax.get_ylim()
         if not lo <= y <= hi:
@@ -356,113 +327,120 @@ def rate_curves(ax, data, name, alphas, phi_of=None, label=None, N=None, sign=1.
     return drawn
 
 
-def extrapolation(data, name, alpha, phi, N=None, mu=math.inf):
-    """The fit ``Q0 + a gammadot^b`` of ``name`` at exactly (alpha, phi, mu, N)
-    from the extrapolations: a dict ``Q0, Q0_err, a, b, converged``, or None
-    where the dataset has no finite fit there. ``N`` defaults to the N with
-    the most finite fits."""
-    ex = data.extrapolations
-    needed = [f"{name}_0", f"{name}_a", f"{name}_b"]
-    if not all(k in ex for k in needed) or phi is None:
-        return None
-    var = ex[f"{name}_0"]
-    point = {}
-    for dim, value in (("alpha", alpha), ("phi", phi), ("mu", mu)):
-        if dim not in var.dims:
-            continue
-        values = ex[dim].values
-        hit = np.flatnonzero(np.isinf(values) if np.isinf(value)
-                             else np.isclose(values, value, rtol=1e-9, atol=1e-12))
-        if hit.size == 0:
-            return None
-        point[dim] = int(hit[0])
-    sel = ex.isel(point)
-    if "N" in sel[f"{name}_0"].dims:
-        Ns = sel["N"].values
-        if N is None:
-            finite = np.isfinite(sel[f"{name}_0"].values)
-            k = int(np.argmax(finite)) if finite.any() else 0
-        else:
-            hits = np.flatnonzero(Ns == N)
-            if hits.size == 0:
-                return None
-            k = int(hits[0])
-        sel = sel.isel(N=k)
-    q0, a, b = (float(sel[k].values) for k in needed)
-    if not all(np.isfinite([q0, a, b])):
-        return None
-    err = float(sel[f"{name}_0_err"].values) if f"{name}_0_err" in sel else math.nan
-    converged = bool(sel[f"{name}_converged"].values) if f"{name}_converged" in sel \
-        else True
-    return {"Q0": q0, "Q0_err": err, "a": a, "b": b, "converged": converged}
+def limit_check(row_id, variable=None):
+    """The study's check behind a panel's gammadot -> 0 values (row
+    ``row_id``: the one of ``variable``, else the first): its needs are the
+    comparison's gate."""
+    if variable is not None:
+        return _study().check(row_id, variable)
+    return _study().row(row_id).checks[0]
 
 
-def fit_curve(ax, data, name, alpha, phi, N=None, sign=1.0, print_value=False, **style):
+def not_the_limit(fits, check):
+    """Why fits (usable ones) are not the study's gammadot -> 0 value by the
+    comparison's gate (``check.unreached``): "" where they are."""
+    facts = sorted({fact for fit in fits for fact in check.unreached(fit.rates)})
+    return "; ".join(facts)
+
+
+def fit_caption(fit, check, label, sign=1.0):
+    """What a panel prints for one extrapolated value: the value with the
+    rates of its fit, marked where the comparison's gate says it is not the
+    study's gammadot -> 0 limit; or why there is none."""
+    if fit is None:
+        return rf"${label}$: no fit"
+    if not fit.usable:
+        reason = "did not converge" if not fit.converged else "not determined"
+        return rf"${label}$: no usable fit ({reason})"
+    text = (rf"${label} = {sign * fit.Q0:.3g}\pm{fit.Q0_err:.1g}$" + "\n" +
+            rf"fit over $\dot\gamma$ = {rate_range(fit.rates)}")
+    gate = not_the_limit([fit], check)
+    if gate:
+        text += "\n" + rf"not the study's $\dot\gamma\to0$ value" + "\n" + f"({gate})"
+    return text
+
+
+def fit_curve(ax, data, name, alpha, phi, N=None, sign=1.0, **style):
     """The fitted ``Q0 + a gammadot^b`` from the extrapolations, if any (solid
-    where the fit converged, dotted where not); returns the fit dict or None."""
-    fit = extrapolation(data, name, alpha, phi, N=N)
+    where the fit is usable, dotted where not); returns the Fit or None."""
+    fit = data.fit(name, alpha, phi, N=N)
     if fit is None:
         return None
     g = np.geomspace(data.rates.min() / 3, data.rates.max(), 100)
-    ax.plot(g, sign * (fit["Q0"] + fit["a"] * g ** fit["b"]), lw=0.8,
-            ls="-" if fit["converged"] else ":", **style)
-    if print_value:
-        label = LABELS_0.get(name, name).strip("$")
-        note(ax, rf"${label} = {sign * fit['Q0']:.3g}\pm{fit['Q0_err']:.1g}$"
-             if fit["converged"] else rf"${label}$: fit not converged")
+    ax.plot(g, sign * fit.curve(g), lw=0.8, ls="-" if fit.usable else ":", **style)
     return fit
 
 
-def unconverged_handle():
-    """Legend entry for the dotted fit curves of fits that did not converge."""
-    return Line2D([], [], color="0.3", ls=":", lw=0.8, label="fit not converged")
+def unusable_handle():
+    """Legend entry for the dotted curves of fits that are not usable."""
+    return Line2D([], [], color="0.3", ls=":", lw=0.8, label=UNUSABLE)
 
 
-def plot_extrapolated(ax, xs, fits, sign=1.0, reference=None, **style):
-    """Extrapolated values ``sign * Q0`` against ``xs``: filled with error bars
-    where the fit converged, open without error bars where it did not. The
-    y-range follows the converged values (and ``reference``); unconverged
-    values far outside it are listed on the panel instead. Returns the number
-    of fits that did not converge."""
-    xs = np.asarray(xs, dtype=float)
-    y = np.array([sign * f["Q0"] for f in fits])
-    err = np.array([f["Q0_err"] for f in fits])
-    ok = np.array([f["converged"] for f in fits], dtype=bool)
+#: The legend's word for a fit that did not converge or is not determined.
+UNUSABLE = "no usable fit"
+
+
+def lowest_rate_value(data, name, alpha, phi, N=None):
+    """``(value, error, gammadot)`` of ``name`` at the lowest rate run at
+    (alpha, phi), or None."""
+    if phi is None:
+        return None
+    sel = data.select(alpha=alpha, phi=phi, **({} if N is None else {"N": N}))
+    if name not in sel:
+        return None
+    ok = np.flatnonzero(np.isfinite(sel[name].values))
+    if not ok.size:
+        return None
+    k = int(ok[0])  # sorted by rate
+    err = float(sel[f"{name}_err"].values[k]) if f"{name}_err" in sel else math.nan
+    return float(sel[name].values[k]), err, float(sel["gammadot"].values[k])
+
+
+def plot_limits(ax, data, name, alphas, sign=1.0, label=None, **style):
+    """The gammadot -> 0 values of ``name`` at phi_J(alpha) against alpha:
+    filled with error bars where the fit is usable; elsewhere the value at
+    the lowest rate reached, open. Returns (the usable fits, the rates of
+    the open points)."""
     color = style.pop("color", "k")
-    label = style.pop("label", None)
-    if ok.any():
-        ax.errorbar(xs[ok], y[ok], yerr=err[ok], color=color, ls="-", lw=0.8, label=label,
-                    **style)
-    lo_hi = [y[ok] - np.nan_to_num(err[ok]), y[ok] + np.nan_to_num(err[ok])]
-    values = np.concatenate(lo_hi + ([np.array([reference])] if reference is not None
-                                     else []))
-    off, inside = [], ~ok
-    if (~ok).any() and values.size:
-        lo, hi = values.min(), values.max()
-        span = max(hi - lo, 0.1 * max(abs(lo), abs(hi)), 1e-12)
-        near = (y >= lo - 1.5 * span) & (y <= hi + 1.5 * span)
-        off = [(x, v) for x, v, k, n in zip(xs, y, ~ok, near) if k and not n]
-        inside = (~ok) & near
-    if inside.any():
-        ax.plot(xs[inside], y[inside], ls="none", mfc="none", color=color,
-                marker=style.get("marker", "o"),
-                label=None if ok.any() or label is None else label)
-    keep = np.concatenate([values, y[inside]])
-    previous = getattr(ax, "_extrapolated", None)  # several series: the union
-    if keep.size:
-        lo, hi = keep.min(), keep.max()
-        if previous is not None:
-            lo, hi = min(lo, previous[0]), max(hi, previous[1])
-        clip = bool(off) or (previous is not None and previous[2])
-        ax._extrapolated = (lo, hi, clip)
-        if clip:  # keep unconverged runaway values from setting the scale
-            span = max(hi - lo, 1e-3 * max(abs(lo), abs(hi), 1e-12))
-            ax.set_ylim(lo - 0.1 * span, hi + 0.1 * span)
-    if off:
-        ax.text(0.97, 0.03, "off scale, fit not converged: " +
-                ", ".join(rf"$\alpha={x:g}$ ({v:.3g})" for x, v in off), transform=ax.transAxes,
-                ha="right", va="bottom", fontsize=6, color=color)
-    return int((~ok).sum())
+    marker = style.pop("marker", "o")
+    usable, lowest = [], []
+    for alpha in alphas:
+        phi = data.phi_J_of(alpha)
+        fit = data.fit(name, alpha, phi)
+        if fit is not None and fit.usable:
+            usable.append(fit)
+            continue
+        value = lowest_rate_value(data, name, alpha, phi)
+        if value is not None:
+            lowest.append((alpha, value))
+    if usable:
+        ax.errorbar([f.alpha for f in usable], [sign * f.Q0 for f in usable],
+                    yerr=[f.Q0_err for f in usable], color=color, marker=marker, ls="-",
+                    lw=0.8, label=label or LABELS_0.get(name, name), **style)
+    if lowest:
+        ax.errorbar([a for a, _ in lowest], [sign * v[0] for _, v in lowest],
+                    yerr=[v[1] for _, v in lowest], color=color, marker=marker,
+                    mfc="none", ls="none", **style)
+    return usable, [v[2] for _, v in lowest]
+
+
+def limits_caption(fits, check):
+    """The note of a panel of gammadot -> 0 values: the rates the usable fits
+    come from, and whether the comparison's gate ``check`` lets them stand
+    for the study's gammadot -> 0 values ("" without fits)."""
+    if not fits:
+        return ""
+    text = rf"fits over $\dot\gamma$ = {rate_range(g for f in fits for g in f.rates)}"
+    gate = not_the_limit(fits, check)
+    if gate:
+        text += "\n" + rf"not the study's $\dot\gamma\to0$ values" + "\n" + f"({gate})"
+    return text
+
+
+def lowest_handle(rates):
+    """Legend entry of the open points of ``plot_limits``."""
+    return Line2D([], [], color="k", marker="o", mfc="none", ls="none",
+                  label=rf"open: {UNUSABLE}, lowest $\dot\gamma$ {rate_range(rates)}")
 
 
 def _data_points(ax):
@@ -538,12 +516,21 @@ def legend(ax, **kw):
     return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)
 
 
+def _overlaps_legend(ax, artist):
+    legend = ax.get_legend()
+    if legend is None:
+        return False
+    ax.figure.draw_without_rendering()
+    return artist.get_window_extent().overlaps(legend.get_window_extent())
+
+
 def note(ax, text):
-    """Print ``text`` (a value) on the panel, where it covers no data."""
+    """Print ``text`` (a value) on the panel, where it covers no data and
+    not the legend (draw the legend first)."""
     for x, y, ha, va in ((0.04, 0.05, "left", "bottom"), (0.96, 0.95, "right", "top"),
                          (0.04, 0.95, "left", "top"), (0.96, 0.05, "right", "bottom")):
         artist = ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=7)
-        if not _covers(ax, artist):
+        if not _covers(ax, artist) and not _overlaps_legend(ax, artist):
             return artist
         artist.remove()
     artist = ax.text(0.04, 0.95, text, transform=ax.transAxes, ha="left", va="top",

@@ -1,12 +1,12 @@
 """Fig. 11: at phi_J(alpha), against gammadot, one curve per alpha with its
-fit Q0 + a gammadot^b (solid; dotted where the fit did not converge): W (a,
+fit Q0 + a gammadot^b (solid; dotted where the fit is not usable): W (a,
 alpha > 1), v/w (b), and -wz/gammadot from the large-N runs (c), with the
 study's spheres' value 1/2 at gammadot -> 0 (S10) as a star on the left edge;
 one legend for the figure."""
 import numpy as np
 
-from .common import (no_data, panels, rate_curves, study_mark, study_value,
-                     unconverged_handle)
+from .common import (UNUSABLE, no_data, panels, rate_curves, study_mark, study_value,
+                     unusable_handle)
 
 
 def _label(alpha):
@@ -19,7 +19,7 @@ def draw(data):
     N_small, N_large = (int(N_values.min()), int(N_values.max())) if N_values.size \
         else (0, 0)
     alphas = sorted(float(x) for x in np.unique(data.runs["alpha"].values))
-    handles, unconverged = {}, False
+    handles, unusable = {}, False
     for ax, name, N, sign, subset in (
             (a, "W", N_small, 1, [x for x in alphas if x > 1]),
             (b, "v_over_w", N_small, 1, alphas),
@@ -34,14 +34,14 @@ def draw(data):
             study_mark(ax, sign * study_value("S10", name),
                        label=r"study: spheres 1/2 ($\dot\gamma\to0$)")
             ax.set_title(f"$N={N}$", loc="right", fontsize=7)
-        unconverged |= any(fit is not None and not fit["converged"] for _, fit in drawn)
+        unusable |= any(fit is not None and not fit.usable for _, fit in drawn)
         for handle, label in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(label, handle)
     if handles:
         alpha_first = [_label(x) for x in alphas if _label(x) in handles]
         alpha_first += [k for k in handles if k not in alpha_first]
         fig.legend([handles[k] for k in alpha_first] +
-                   ([unconverged_handle()] if unconverged else []),
-                   alpha_first + (["fit not converged"] if unconverged else []),
+                   ([unusable_handle()] if unusable else []),
+                   alpha_first + ([UNUSABLE] if unusable else []),
                    loc="outside right upper")
     return fig

@@ -1,27 +1,24 @@
 """Fig. 6: values extrapolated to gammadot -> 0 at phi_J(alpha) against alpha:
 W0 (a, alpha > 1), [v/w]0 (b), T0, X0, R0 (c, alpha > 1), -[wz/gammadot]0 (d).
-Filled points with error bars: converged fits; open points: fits that did
-not converge. Stars: the study's published values, at alpha = 1.02 in a-c
-(S6, S5, S4) and the spheres' 1/2 in d (S10)."""
+Filled points with error bars: usable fits (converged, inside the quantity's
+physical range); the legend's title gives the rates they come from and,
+where the comparison's gate (the study's A1..A4) says these rates do not
+reach it, that they are not the study's gammadot -> 0 values. Open points: where no
+fit is usable, the value at the lowest rate reached, labelled so. Stars:
+the study's published values, at alpha = 1.02 in a-c (S6, S5, S4) and the
+spheres' 1/2 in d (S10)."""
 import numpy as np
 
-from .common import (LABELS, LABELS_0, extrapolation, legend, no_data, panels,
-                     plot_extrapolated, study_last, study_mark, study_value)
+from .common import (LABELS, LABELS_0, legend, limit_check, limits_caption, lowest_handle,
+                     no_data, panels, plot_limits, study_last, study_mark, study_value)
 
 #: (panel quantity, study row, aspect ratio) of the study's published values.
 STUDY_VALUES = {"W": ("S6", 1.02), "v_over_w": ("S5", 1.02),
                 "wz_over_gammadot": ("S10", 1.0), "frac_T": ("S4", 1.02),
                 "frac_X": ("S4", 1.02), "frac_R": ("S4", 1.02)}
-
-
-def _fits(data, name, alphas):
-    xs, fits = [], []
-    for alpha in alphas:
-        fit = extrapolation(data, name, alpha, data.phi_J_of(alpha))
-        if fit is not None:
-            xs.append(alpha)
-            fits.append(fit)
-    return xs, fits
+#: The study's trend in alpha behind each panel: its needs are the gate.
+TRENDS = {"W": "A1", "v_over_w": "A2", "frac_T": "A3", "frac_X": "A3", "frac_R": "A3",
+          "wz_over_gammadot": "A4"}
 
 
 def _span(ax, alphas):
@@ -36,42 +33,39 @@ def draw(data):
     fig, (a, b, c, d) = panels(4, columns=2, aspect=0.75)
     alphas = sorted(float(x) for x in np.unique(data.runs["alpha"].values))
     ellipsoids = [x for x in alphas if x > 1]
-    unconverged = 0
-    for ax, name, sign, subset in ((a, "W", 1, ellipsoids), (b, "v_over_w", 1, alphas),
-                                   (d, "wz_over_gammadot", -1, alphas)):
-        row, at = STUDY_VALUES[name]
-        reference = sign * study_value(row, name)
-        xs, fits = _fits(data, name, subset)
-        if xs:  # the study's value also sets the range: a guide when no fit converged
-            unconverged += plot_extrapolated(ax, xs, fits, sign=sign, marker="o", color="k",
-                                             reference=reference)
-        else:
-            no_data(ax, f"{name} extrapolated")
-        study_mark(ax, reference, x=at,
-                   label="study: spheres 1/2" if at == 1.0 else rf"study, $\alpha={at:g}$")
+    panel = {a: ("W", 1, ellipsoids), b: ("v_over_w", 1, alphas),
+             c: ("frac_T", 1, ellipsoids), d: ("wz_over_gammadot", -1, alphas)}
+    shown = {}
+    for ax, (name, sign, subset) in panel.items():
+        names = ("frac_T", "frac_X", "frac_R") if ax is c else (name,)
+        fits, lowest = [], []
+        for k, each in enumerate(names):
+            more = plot_limits(ax, data, each, subset, sign=sign, marker="osd"[k],
+                               color=f"C{k}" if ax is c else "k")
+            fits += more[0]
+            lowest += more[1]
+        if not fits and not lowest:
+            no_data(ax, "extrapolated fractions" if ax is c else f"{name} extrapolated")
+        for k, each in enumerate(names):  # after every series has set the range
+            row, at = STUDY_VALUES[each]
+            study_mark(ax, sign * study_value(row, each), x=at,
+                       color=f"C{k}" if ax is c else "0.6",
+                       label="study: spheres 1/2" if at == 1.0 else
+                       rf"study: {LABELS_0[each]}, $\alpha={at:g}$" if ax is c else
+                       rf"study, $\alpha={at:g}$")
         ax.set_xlabel(LABELS["alpha"])
-        ax.set_ylabel(LABELS_0[name])
+        ax.set_ylabel(r"fraction of $\langle v_C^2\rangle$ at $\dot\gamma\to0$" if ax is c
+                      else LABELS_0[name])
         _span(ax, subset)
-    drawn = False
-    fractions = ("frac_T", "frac_X", "frac_R")
-    for k, name in enumerate(fractions):
-        xs, fits = _fits(data, name, ellipsoids)
-        if xs:
-            unconverged += plot_extrapolated(c, xs, fits, marker="osd"[k], color=f"C{k}",
-                                             label=LABELS_0[name])
-            drawn = True
-    for k, name in enumerate(fractions):  # after every series has set the range
-        row, at = STUDY_VALUES[name]
-        study_mark(c, study_value(row, name), x=at, color=f"C{k}",
-                   label=rf"study: {LABELS_0[name]}, $\alpha={at:g}$")
-    if not drawn:
-        no_data(c, "extrapolated fractions")
-    _span(c, ellipsoids)
-    if unconverged:
-        d.plot([], [], "ko", mfc="none", ls="none", label="open: fit not converged")
-    for ax in (a, b, c, d):
+        shown[ax] = (fits, lowest, names)
+    for ax, (fits, lowest, names) in shown.items():
         handles, labels = study_last(*ax.get_legend_handles_labels())
-        legend(ax, handles=handles, labels=labels)
-    c.set_xlabel(LABELS["alpha"])
-    c.set_ylabel(r"fraction of $\langle v_C^2\rangle$ at $\dot\gamma\to0$")
+        if lowest:
+            handles.append(lowest_handle(lowest))
+            labels.append(handles[-1].get_label())
+        # the rates behind the values and the gate head the legend: placed
+        # with it where it covers no data
+        caption = limits_caption(fits, limit_check(TRENDS[names[0]]))
+        legend(ax, handles=handles, labels=labels, title=caption or None,
+               title_fontsize=6.5, alignment="left")
     return fig

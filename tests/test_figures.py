@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from analysis.aggregate import write_runs  # noqa: E402
 from analysis.fits import EXTRAPOLATED  # noqa: E402
 from analysis.study import load as load_study  # noqa: E402
-from figures.common import NO_DATA, FigureData, load  # noqa: E402
+from figures.common import NO_DATA, UNUSABLE, FigureData, load  # noqa: E402
 
 STUDY = load_study()
 
@@ -50,26 +50,27 @@ AMPLITUDE = {"p": 1.0, "sigma": 0.5, "eta": -50.0, "v": 0.1, "w": 0.1, "v_over_w
              "frac_R": 1.0, "gRT": 1.0, "vC_over_gammadot": -5.0}
 
 
-def scenes():
+def scenes(rates=RATES):
     """(alpha, phi, gammadot, mu, N) of every synthetic run: the phi grid at
     mu = inf, N = 256 for every alpha; mu = 0.1 at alpha = 1.02; N = 1024 at
     each phi_J."""
     out = []
     for alpha in ALPHAS:
         for phi in PHIS:
-            for g in RATES:
+            for g in rates:
                 out.append((alpha, phi, g, math.inf, N_SMALL))
                 if alpha == 1.02:
                     out.append((alpha, phi, g, 0.1, N_SMALL))
-        out += [(alpha, PHI_J[alpha], g, math.inf, N_LARGE) for g in RATES]
+        out += [(alpha, PHI_J[alpha], g, math.inf, N_LARGE) for g in rates]
     return out
 
 
-def synthetic(unconverged=()):
+def synthetic(unconverged=(), rates=RATES, fits=None):
     """Runs, extrapolations and phi_J datasets with known values;
     ``unconverged`` lists (name, alpha) whose fit at phi_J is marked as not
-    converged with a runaway Q0 = 100."""
-    runs = scenes()
+    converged with a runaway Q0 = 100; ``fits`` sets {(name, alpha): (Q0,
+    Q0_err, converged)} at phi_J."""
+    runs = scenes(rates)
     variables = {}
     for name in AMPLITUDE:
         values = np.array([q0(name, a, phi) + AMPLITUDE[name] * g ** B
@@ -109,6 +110,9 @@ def synthetic(unconverged=()):
                             fields["0"][i, j, k, m] = 100.0
                             fields["0_err"][i, j, k, m] = 1e4
                             converged[i, j, k, m] = False
+                        if (name, a) in (fits or {}) and phi == PHI_J[a]:
+                            (fields["0"][i, j, k, m], fields["0_err"][i, j, k, m],
+                             converged[i, j, k, m]) = fits[(name, a)]
         dims = ("alpha", "phi", "mu", "N")
         for key, values in fields.items():
             ex[f"{name}_{key}"] = (dims, values)
@@ -303,22 +307,66 @@ def test_fig6_a_ellipsoids_only_and_known_values(data):
         assert np.isclose(y[np.isclose(x, alpha)], q0("W", alpha, PHI_J[alpha])).any()
 
 
-def test_fig6_unconverged_fit_does_not_set_the_scale():
+def _legend_of(ax):
+    return _legend_texts(ax.get_legend())
+
+
+def test_fig6_an_unconverged_fit_is_not_drawn_as_a_limit():
+    """v/w at alpha 1.5 with a runaway, unconverged fit (Q0 = 100): drawn as
+    its value at the lowest rate reached (open, labelled so), not as Q0."""
     fig = draw("fig6", FigureData(*synthetic(unconverged=[("v_over_w", 1.5)])))
     b = visible_axes(fig)[1]
-    text, (_, hi) = texts(b), b.get_ylim()
+    labels, (_, hi) = _legend_of(b), b.get_ylim()
+    opened = [line for line in b.lines if line.get_markerfacecolor() == "none"]
     plt.close(fig)
-    assert "not converged" in text and hi < 10
+    assert hi < 10 and any(UNUSABLE in label for label in labels)
+    lowest = q0("v_over_w", 1.5, PHI_J[1.5]) + AMPLITUDE["v_over_w"] * RATES[0] ** B
+    assert np.isclose(opened[0].get_xdata(), [1.5]).all()
+    assert np.isclose(opened[0].get_ydata(), [lowest]).all()
 
 
-def test_fig6_no_converged_fit_leaves_the_scale_to_the_study():
-    """Panel a with no converged W0 (runaway Q0 = 100): the study's W0 sets
-    the range and the runaway values are listed as off scale."""
+def test_fig6_no_usable_fit_shows_the_lowest_rate_on_a_readable_axis():
+    """Panel a with no usable W0 at all: the values at the lowest rate
+    reached, labelled with that rate, on an axis without an offset, the
+    study's W0 on it too."""
     fig = draw("fig6", FigureData(*synthetic(unconverged=[("W", 1.02), ("W", 1.5)])))
     a = visible_axes(fig)[0]
-    text, (_, hi) = texts(a), a.get_ylim()
+    fig.draw_without_rendering()
+    labels, (lo, hi) = _legend_of(a), a.get_ylim()
+    offset = a.yaxis.get_major_formatter().get_offset()
+    x, y = _points(a)
     plt.close(fig)
-    assert "off scale, fit not converged" in text and "(100)" in text and hi < 10
+    assert offset == "" and lo < STUDY.value("S6", "W") < hi and hi < 10
+    assert any(UNUSABLE in label and "lowest" in label and "1e-07" in label
+               for label in labels)
+    assert not np.isclose(y, 100.0).any()
+
+
+def test_fig6_c_a_fraction_outside_its_range_is_not_a_limit():
+    """T0 = -1.8 +- 2.5 at alpha 1.02, 'converged': T >= 0, so not drawn as
+    the gammadot -> 0 value; the value at the lowest rate is, open."""
+    data = FigureData(*synthetic(fits={("frac_T", 1.02): (-1.8, 2.5, True)}))
+    fig = draw("fig6", data)
+    c = visible_axes(fig)[2]
+    x, y = _points(c)
+    opened = [line for line in c.lines if line.get_markerfacecolor() == "none"
+              and line.get_color() == "C0"]
+    plt.close(fig)
+    assert not np.isclose(y, -1.8).any()
+    assert opened and np.isclose(opened[0].get_xdata(), [1.02]).all()
+
+
+def test_fig6_marks_fits_that_do_not_reach_the_study_regime():
+    """At the quick scale's rates (1e-4..1e-2) the fits are labelled with
+    their rates and each panel says they are not the study's gammadot -> 0
+    values (the comparison's gate, 1e-6); at 1e-7..1e-4 nothing is said."""
+    for rates, marked in (((1e-4, 1e-3, 3e-3, 1e-2), True), (RATES, False)):
+        fig = draw("fig6", FigureData(*synthetic(rates=rates)))
+        for ax in visible_axes(fig):
+            title = ax.get_legend().get_title().get_text()
+            assert ("not the study's" in title) == marked, (rates, title)
+            assert "fit" in title and f"{rates[0]:.0e}" in title
+        plt.close(fig)
 
 
 def test_fig5_spheres_big_open_circles(data):
@@ -477,7 +525,22 @@ def test_fig3_c_says_when_the_fit_did_not_converge():
     text = texts(c)
     dotted = [line for line in c.lines if line.get_linestyle() == ":"]
     plt.close(fig)
-    assert r"[v/\omega]_0" in text and "not converged" in text and dotted
+    assert r"[v/\omega]_0" in text and "no usable fit (did not converge)" in text and dotted
+
+
+def test_fig3_c_prints_the_rates_of_the_fit_and_whether_it_is_the_limit():
+    """[v/w]0 from a fit over 1e-4..1e-2 is printed with those rates and as
+    not the study's gammadot -> 0 value (S5 needs 1e-6); over 1e-7..1e-4 it
+    is the value."""
+    fig = draw("fig3", FigureData(*synthetic(rates=(1e-4, 1e-3, 3e-3, 1e-2))))
+    high = texts(visible_axes(fig)[2])
+    plt.close(fig)
+    fig = draw("fig3", FigureData(*synthetic()))
+    low = texts(visible_axes(fig)[2])
+    plt.close(fig)
+    assert "fit over" in high and "1e-04..1e-02" in high
+    assert "not the study's" in high and "lowest rate 1e-04 > 1e-06" in high
+    assert "fit over" in low and "1e-07..1e-04" in low and "not the study's" not in low
 
 
 def test_fig5_b_configured_open_determined_with_error_bars(data):
@@ -501,7 +564,7 @@ def test_fig11_one_legend_with_alphas_reference_and_unconverged():
     assert all(ax.get_legend() is None for ax in axes)
     assert [label for label in labels if r"\alpha" in label] == \
         [rf"$\alpha={a:g}$" for a in ALPHAS]
-    assert "fit not converged" in labels
+    assert UNUSABLE in labels
     assert any(label.startswith("study: spheres 1/2") for label in labels)
     assert reference and f"N={N_LARGE}" in n_text
 
