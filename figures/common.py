@@ -38,7 +38,6 @@ import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-import xarray as xr  # noqa: E402
 
 from analysis.datasets import Datasets, load, rate_range  # noqa: E402,F401
 

@@ -338,9 +338,10 @@ def test_peak(tmp_path):
     assert verdict_of(tmp_path, fitted_world("W", W0_PEAK),
                       {**PEAK, "study": [1.4, 1.75], "at": 1.5}, kind="trend") == \
         "trend-differs"
-    flat = {a: 2.0 + 0.001 * math.sin(7 * a) for a in W0_PEAK}
-    row = run_row(tmp_path, fitted_world("W", flat, errs=0.05), [PEAK], kind="trend")
-    assert row["verdict"] == "inconclusive", row["note"]
+    for flat in ({a: 2.0 + 0.001 * math.sin(7 * a) for a in W0_PEAK},  # argmax at 2.0
+                 {a: 2.0 + 0.01 * (w - 2.0) for a, w in W0_PEAK.items()}):  # at 1.2
+        row = run_row(tmp_path, fitted_world("W", flat, errs=0.05), [PEAK], kind="trend")
+        assert row["verdict"] == "inconclusive", row["note"]
     no_errors = fitted_world("W", W0_PEAK, errs=math.nan)
     assert verdict_of(tmp_path, no_errors, PEAK, kind="trend") == "inconclusive"
     above = {a: v for a, v in W0_PEAK.items() if a >= 1.1}  # nothing below the window
