@@ -239,11 +239,7 @@ def thread_speedups(bench_lines):
     JSON lines of one run at one and at several threads: per (alpha,
     integrator, N) the mean speed at each thread count over the mean at one."""
     measured = {}
-    for line in bench_lines:
-        line = line.strip()
-        if not line.startswith("{"):
-            continue
-        record = json.loads(line)
+    for record in _bench_records(bench_lines):
         key = (float(record["alpha"]), str(record["integrator"]),
                int(record.get("N", REFERENCE_N)))
         measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
@@ -262,16 +258,20 @@ def thread_speedups(bench_lines):
     return rows
 
 
+def _bench_records(lines):
+    """The JSON records of ``engine bench`` output (other lines skipped)."""
+    for line in lines:
+        line = line.strip()
+        if line.startswith("{"):
+            yield json.loads(line)
+
+
 def _bench_speeds(lines):
     """``({(alpha, integrator, N): [speeds]}, context)`` of ``engine bench``
     JSON lines (other lines skipped)."""
     measured = {}
     context = {}
-    for line in lines:
-        line = line.strip()
-        if not line.startswith("{"):
-            continue
-        record = json.loads(line)
+    for record in _bench_records(lines):
         if int(record.get("threads", 1)) != 1:
             continue  # the table is of one thread
         key = (float(record["alpha"]), str(record["integrator"]),
