@@ -62,7 +62,8 @@ def _phi_j(args):
             {"phi_J": ("alpha", [value]), "phi_J_err": ("alpha", [np.nan]),
              "q": ("alpha", [np.nan]), "q_err": ("alpha", [np.nan]),
              "method": ("alpha", np.array(["configured"], dtype=object)),
-             "configured": ("alpha", [True])}, coords={"alpha": [alpha]})
+             "configured": ("alpha", [True]), "gammadot_lowest": ("alpha", [np.nan]),
+             "gammadot_highest": ("alpha", [np.nan])}, coords={"alpha": [alpha]})
     else:
         if not args.runs:
             raise ValueError(f"phi-j: no runs given to determine phi_J at alpha = {alpha:g}")
@@ -72,10 +73,19 @@ def _phi_j(args):
             [d for d in grid["p"].dims if d != "N"]).values)))
         result = jamming_dataset(grid[["p", "p_err"]], reference_alpha=1.0,
                                  configured=configured).sel(alpha=[alpha])
+        # the shear rates behind the value (the comparison's regime gate, A5)
+        p = grid["p"].sel(alpha=alpha, method="nearest")
+        rates = grid["gammadot"].values[np.isfinite(p).any("phi").values]
+        result["gammadot_lowest"] = ("alpha", [float(rates.min()) if rates.size else np.nan])
+        result["gammadot_highest"] = ("alpha", [float(rates.max()) if rates.size else np.nan])
     # A determined value is rounded to the run grid (0.001); a configured one
     # is run as configured.
     used = result["phi_J"].values if bool(result["configured"].values[0]) \
         else np.round(result["phi_J"].values, 3)
+    for end in ("lowest", "highest"):
+        result[f"gammadot_{end}"].attrs = {
+            "units": "1/t0", "long_name": f"{end} shear rate of the runs behind phi_J (nan: "
+                                          "configured)"}
     result["phi_J_used"] = ("alpha", used)
     result["phi_J_used"].attrs = {"units": "1", "long_name": "phi_J used for runs (configured: "
                                   "as configured; determined: rounded to 0.001)"}
@@ -150,6 +160,26 @@ def _engine_speed(args):
     print(f"wrote {len(document['speeds'])} speeds into {args.out}")
 
 
+def _thread_speedup(args):
+    import yaml
+
+    from . import cost
+
+    with open(args.bench) as handle:
+        rows = cost.thread_speedups(handle)
+    with open(args.speed_file) as handle:
+        text = handle.read()
+    header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
+    document = yaml.safe_load(text)
+    document["thread_command"] = args.command
+    document["thread_machine"] = args.machine
+    document["thread_speedups"] = rows
+    with open(args.speed_file, "w") as handle:
+        handle.write(header + yaml.safe_dump(document, sort_keys=False, width=100))
+    cost.load_speed(args.speed_file)
+    print(f"wrote {len(rows)} thread speed-ups into {args.speed_file}")
+
+
 def _compare(args):
     import os
 
@@ -163,7 +193,7 @@ def _compare(args):
     data = compare.Datasets(runs, extrapolations, phi_J,
                             names=(args.runs, args.extrapolations, args.phi_j))
     rows = compare.compare(reference, data)
-    text = compare.markdown(rows, args.scale, reference, data.rates(), data.N,
+    text = compare.markdown(rows, args.scale, reference, data.rates, data.N,
                             inputs=[args.runs, args.extrapolations, args.phi_j])
     for path in (args.csv, args.md):
         folder = os.path.dirname(path) or "."
@@ -180,11 +210,8 @@ def _compare(args):
         for tmp in (tmp_csv, tmp_md):
             if os.path.exists(tmp):
                 os.remove(tmp)
-    counts = {}
-    for row in rows:
-        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
-    print(f"compared {len(rows)} rows ({', '.join(f'{n} {v}' for v, n in counts.items())}) "
-          f"into {args.csv} and {args.md}")
+    print(f"compared {len(rows)} rows ({compare.summary(rows)}) into {args.csv} and "
+          f"{args.md}")
 
 
 def _accuracy(args):
@@ -228,6 +255,22 @@ def _error_per_strain(args):
         yaml.safe_dump(document, handle, sort_keys=False, width=100)
     print(f"wrote the error per strain of {len(document['observables'])} observables from "
           f"{document['run_files']} run files into {args.out}")
+
+
+def _replicas_check(args):
+    from . import replicas
+
+    table = aggregation.aggregate(args.runs)
+    rows = replicas.check_table(table, args.N_large, args.N)
+    if not len(rows):
+        raise ValueError(f"replicas-check: no scene has runs at both N = {args.N_large} and "
+                         f"N = {args.N}")
+    rows.to_csv(args.csv, index=False)
+    with open(args.md, "w") as handle:
+        handle.write(replicas.check_markdown(rows, args.N_large, args.N, args.command))
+    counts = rows["verdict"].value_counts().to_dict()
+    print(f"replicas check: {len(rows)} comparisons, " + ", ".join(
+        f"{n} {v}" for v, n in sorted(counts.items())) + f"; wrote {args.csv} and {args.md}")
 
 
 def main(argv=None):
@@ -282,6 +325,15 @@ def main(argv=None):
                         "per other N, the main speed times the measured ratio")
     p.add_argument("--size-command", default=None, help="the bench command of --sizes")
     p.set_defaults(handler=_engine_speed)
+    p = sub.add_parser("thread-speedup",
+                       help="add measured speed-ups of several threads to a speed file")
+    p.add_argument("bench", help="JSON lines of python -m engine bench at one and at several "
+                                 "threads, from one run")
+    p.add_argument("--command", required=True, help="the bench command that was run")
+    p.add_argument("--machine", required=True, help="where it ran (CPU)")
+    p.add_argument("--speed-file", required=True,
+                   help="the speed file to update (workflow/engine_speed.yaml)")
+    p.set_defaults(handler=_thread_speedup)
     p = sub.add_parser("compare", help="our results against the study's reported values "
                                        "and trends (analysis/study.yaml)")
     p.add_argument("--runs", required=True, help="runs.nc, the set of every run (python -m analysis aggregate)")
@@ -315,6 +367,16 @@ def main(argv=None):
                    help="errors and reliability from the runs at gammadot <= this "
                         "(default 1e-4, the top of the study's rates)")
     p.set_defaults(handler=_error_per_strain)
+    p = sub.add_parser("replicas-check",
+                       help="runs at N_large against the ensemble of replicas at N on the "
+                            "same scenes (analysis/replicas.py)")
+    p.add_argument("runs", nargs="+", help="run files: one at N_large and the replicas at N "
+                                           "of each scene")
+    p.add_argument("--N-large", type=int, required=True, help="particles of the large runs")
+    p.add_argument("--N", type=int, required=True, help="particles of the replicas")
+    p.add_argument("--csv", required=True, help="the table to write (CSV)")
+    p.add_argument("--md", required=True, help="the table to write (Markdown)")
+    p.set_defaults(handler=_replicas_check)
     args = parser.parse_args(argv)
     args.command = aggregation.command_line(
         ["python -m analysis", *(sys.argv[1:] if argv is None else argv)])

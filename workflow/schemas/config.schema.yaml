@@ -120,6 +120,43 @@ $defs:
                    description: start each run from the steady state at the next higher rate}
       cost: {$ref: "#/$defs/cost"}
       accuracy: {$ref: "#/$defs/accuracy"}
+      threads:
+        type: object
+        additionalProperties: false
+        required: [most, from_hours]
+        description: >-
+          threads of the long runs: a run expected to take more than from_hours on
+          one thread asks for the count of at most `most` whose measured speed-up
+          (thread_speedups of the speed file) is best; every other run, one
+        properties:
+          most: {type: integer, minimum: 1, maximum: 64}
+          from_hours: {type: number, minimum: 0}
+      replicas_check:
+        type: object
+        additionalProperties: false
+        required: [replicas]
+        description: >-
+          the replicas check (snakemake replicas_check): fig 11c's scenes once at
+          N_large and as this many replicas of N (docs/replicas.md)
+        properties:
+          replicas: {type: integer, minimum: 2, maximum: 999}
+      replicas:
+        type: object
+        additionalProperties: false
+        description: >-
+          independent replicas of each scene of a role (default 1 each): replica k
+          runs with seed + k and starts from replica k at the next higher rate;
+          the datasets hold their ensemble mean, with an error from their spread
+          (docs/model.md, "Replicas")
+        properties:
+          ladder: {type: integer, minimum: 1, maximum: 999,
+                   description: "the rate ladders at phi_J(alpha) and fig 9b's common density"}
+          wz: {type: integer, minimum: 1, maximum: 999,
+               description: "fig 11c's ladders (alphas_wz at N_large)"}
+          sweeps: {type: integer, minimum: 1, maximum: 999,
+                   description: "the density sweeps (figs 2, 3, 4, 7, 10)"}
+          scans: {type: integer, minimum: 1, maximum: 999,
+                  description: "the phi_J scans"}
   accuracy:
     type: object
     description: >-
