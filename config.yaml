@@ -132,13 +132,14 @@ scales:
     alphas: [1.0, 1.02, 1.05, 1.1, 1.2, 1.3, 1.4, 1.5, 1.75, 2.0, 2.5]
     alphas_wz: [1.02, 1.1, 1.5, 2.0, 2.5]
     phis: [0.50, 0.54, 0.58, 0.60, 0.62, 0.64, 0.648, 0.652, 0.66]
-    phi_scan: [0.65, 0.66, 0.67, 0.68, 0.69, 0.70, 0.71, 0.72]
-    phi_J: {"1.0": 0.648, "1.02": 0.652}
+    phi_scan: [0.64, 0.65, 0.66, 0.67, 0.68, 0.69, 0.70, 0.71, 0.72]
+    phi_J: {"1.0": 0.648}
     mu_capped: 0.1
     chain_init: true
     # The cost-accuracy study at the study's N and top rate (as at the paper scale).
     cost:
       alpha: 1.02
+      phi: 0.652                 # the study's phi_J(1.02); here phi_J(1.02) is determined
       gammadot: 1.0e-4
       warmup_strain: 0.5
       sample_interval: 0.01

@@ -81,6 +81,22 @@ def test_the_scans_and_the_spheres_reference_densities():
     assert runs.scanned_alphas(quick) == [1.5, 2.0]
 
 
+def test_the_workstation_determines_phi_J_of_alpha_1_02():
+    """Where the scans reach the rates at which alpha = 1.02 differs from
+    spheres (workstation: 1e-5 to 1e-4), phi_J(1.02) is determined by the
+    study's recipe, on a scan whose densities bracket the study's 0.652;
+    the spheres' stays configured (the reference of the recipe)."""
+    workstation = scale("workstation")
+    assert workstation.configured_phi_J(1.0) == 0.648
+    assert workstation.configured_phi_J(1.02) is None
+    assert 1.02 in runs.scanned_alphas(workstation)
+    scan = [s for s in runs.phi_J_scan_scenes(workstation, 1.02) if s.alpha == 1.02]
+    assert min(s.phi for s in scan) < 0.652 < max(s.phi for s in scan)
+    assert CONFIG["scales"]["workstation"]["cost"]["phi"] == 0.652
+    for name in ("smoke", "quick", "paper"):
+        assert scale(name).configured_phi_J(1.02) == 0.652, name
+
+
 def test_the_plan_is_closed_under_its_chains():
     """Every run a run starts from is itself a run of the scale, and all
     runs of a scene have distinct rates."""

@@ -7,10 +7,12 @@
 
 C = S["cost"]
 COST_REF = C["reference"]
-COST_PHI = configured_phi_J(C["alpha"])
+#: The cost scene's density: cost.phi, else the configured phi_J(alpha) (a
+#: density fixed before anything runs, so the cost study waits for no scan).
+COST_PHI = C.get("phi", configured_phi_J(C["alpha"]))
 if COST_PHI is None:
-    _config_error(f"scales.{SCALE}.cost.alpha = {C['alpha']} needs a configured "
-                  f"phi_J (scales.{SCALE}.phi_J)")
+    _config_error(f"scales.{SCALE}.cost.alpha = {C['alpha']} needs a density: "
+                  f"cost.phi or a configured phi_J (scales.{SCALE}.phi_J)")
 COST_SCENE = ("{integrator}/dt~{dt}/tolerance~{tolerance}/strain~{strain}/"
               "alpha~{alpha}/phi~{phi}/gammadot~{gammadot}/mu~{mu}/N~{N}/seed~{seed}")
 #: Independent replicas of each systematic setting and of the reference.

@@ -54,13 +54,15 @@ def estimated_phi_J(alpha):
     return value
 
 
-def figure_plan(figure):
-    """Every run a figure's target makes: its own, the phi_J scans behind
-    the phi_J files it reads, and the rate chain below them."""
+def figure_plan(figure, scenes=None):
+    """Every run a figure's target makes: its own (``scenes``, default the
+    figure's), the phi_J scans behind the phi_J files it reads, and the rate
+    chain below them."""
     scans = [s for alpha in plan_runs.phi_J_alphas(SCALE_PLAN, figure)
              for s in plan_runs.phi_J_scan_scenes(SCALE_PLAN, alpha)]
-    scenes = plan_runs.figure_scenes(SCALE_PLAN, figure, estimated_phi_J) + scans
-    return [run_settings(s) for s in plan_runs.with_chains(SCALE_PLAN, scenes)]
+    if scenes is None:
+        scenes = plan_runs.figure_scenes(SCALE_PLAN, figure, estimated_phi_J)
+    return [run_settings(s) for s in plan_runs.with_chains(SCALE_PLAN, scenes + scans)]
 
 
 def waits_for(scene):
@@ -119,8 +121,8 @@ def estimate_text():
     """Expected CPU hours and critical path of every figure, the study and
     the whole scale."""
     plan = {figure: figure_plan(figure) for figure in FIGURES}
-    plan["headline"] = [run_settings(s) for s in plan_runs.with_chains(
-        SCALE_PLAN, plan_runs.headline_scenes(SCALE_PLAN, estimated_phi_J))]
+    plan["headline"] = figure_plan(
+        "fig8", plan_runs.headline_scenes(SCALE_PLAN, estimated_phi_J))
     critical = {figure: critical_path(runs).days for figure, runs in plan.items()}
     reference = {"paths": cost_paths(cost_settings()), "settings": cost_settings()}
     plan["cost"] = [run for p in cost_plan() + [reference] for run in cost_run_settings(p)]

@@ -217,13 +217,20 @@ $defs:
   cost:
     type: object
     description: >-
-      the cost-accuracy study (`snakemake cost`): one reference scene at alpha and its
-      configured phi_J; every run differs from the tight reference in one setting
+      the cost-accuracy study (`snakemake cost`): one reference scene at alpha and phi
+      (default its configured phi_J); every run differs from the tight reference in one setting
     additionalProperties: false
     required: [alpha, gammadot, warmup_strain, sample_interval, reference, vary]
     properties:
       alpha: {type: number, minimum: 1,
-              description: aspect ratio of the scene (needs a configured phi_J)}
+              description: aspect ratio of the scene (its density is phi, else the configured phi_J)}
+      phi:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: >-
+          the scene's density; default the configured phi_J(alpha) (needed where
+          phi_J(alpha) is determined by a scan)
       gammadot: {$ref: "#/$defs/rate"}
       warmup_strain: {type: number, minimum: 0}
       sample_interval: {type: number, exclusiveMinimum: 0}
