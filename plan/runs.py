@@ -225,6 +225,25 @@ def warmup_strain(scale, scene):
     return scale.warmup_strain
 
 
+def replica_count(scale, scene):
+    """How many replicas of ``scene``'s scene the plan runs: the ``wz``
+    count for an N_large run, else the ladder's (with ensemble production
+    the roles of N have one count: ``Scale.problems``)."""
+    role = "wz" if run_class(scale, scene) == "N_large" else "ladder"
+    return scale.replicas_of(role)
+
+
+def production_strain(scale, scene):
+    """The production strain of one run: the scale's, or with
+    ``ensemble_production`` its share ``production_strain / K`` of the
+    ensemble of K replicas, so that the ensemble produces what one run
+    would (its error that of one run: the error of a mean falls as one over
+    the root of the strain, summed over replicas; docs/replicas.md)."""
+    if not scale.ensemble_production:
+        return scale.production_strain
+    return scale.production_strain / replica_count(scale, scene)
+
+
 def run_class(scale, scene):
     """``N_large``: the large runs of fig 11c (N = N_large where it differs
     from N); else ``N`` (the runs every other figure reads)."""

@@ -18,6 +18,9 @@ from dataclasses import dataclass, field
 #: - ``sweeps``: the density sweeps of figs 2, 3, 4, 7, 10;
 #: - ``scans``: the phi_J scans (and the spheres' reference densities).
 ROLES = ("ladder", "wz", "sweeps", "scans")
+#: The roles whose runs are at N (they share runs: a sweep density or a scan
+#: density may be phi_J); ``wz`` is N_large's.
+N_ROLES = ("ladder", "sweeps", "scans")
 
 
 def _close(a, b):
@@ -50,6 +53,11 @@ class Scale:
     #: on one thread it does (``threads`` of a scale; plan.schedule.threads_for).
     most_threads: int = 1
     threads_from_hours: float = math.inf
+    #: Each of a scene's K replicas produces production_strain / K
+    #: (plan.runs.production_strain).
+    ensemble_production: bool = False
+    #: The critical path the estimate plans replicas for (days; inf: none).
+    wall_time_target_days: float = math.inf
     settings: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -75,7 +83,20 @@ class Scale:
             most_threads=int((settings.get("threads") or {}).get("most", 1)),
             threads_from_hours=float((settings.get("threads") or {}).get("from_hours",
                                                                          math.inf)),
+            ensemble_production=bool(settings.get("ensemble_production", False)),
+            wall_time_target_days=float(settings.get("wall_time_target_days", math.inf)),
             settings=settings)
+
+    def problems(self):
+        """What is inconsistent in these settings (one line each; none: [])."""
+        out = []
+        shared = {role: self.replicas_of(role) for role in N_ROLES}
+        if self.ensemble_production and len(set(shared.values())) > 1:
+            out.append(f"scales.{self.name}.ensemble_production: replicas of "
+                       + ", ".join(f"{r} ({k})" for r, k in shared.items())
+                       + " must be equal (their runs are shared, and a run's production "
+                       "strain is production_strain / K)")
+        return out
 
     def configured_phi_J(self, alpha):
         """phi_J(alpha) as configured, or None (then a scan determines it)."""

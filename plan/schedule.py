@@ -113,3 +113,34 @@ def threads_for(one_thread_seconds, speedup, most=1, from_seconds=math.inf):
         if s is not None and s > best_speedup:
             best, best_speedup = n, s
     return best
+
+
+#: The replica counts the estimate tries for a wall-time target.
+REPLICA_CANDIDATES = (1, 2, 4, 8, 16)
+
+
+def least_replicas(evaluate, target_seconds, candidates=REPLICA_CANDIDATES):
+    """The fewest replicas whose plan finishes within ``target_seconds``.
+
+    ``evaluate(K)`` gives ``(core_seconds, critical_seconds)`` of the plan
+    with K replicas a scene, each producing ``1/K`` of the ensemble's strain.
+    More replicas shorten every run by its share of the production but add
+    a warm-up each, so the CPU time grows with K,
+
+        C(K) ~ sum_r (K w_r + s_r) / v_r,    T_cp(K) ~ max_paths sum_r (w_r + s_r / K) / v_r
+
+    (``w_r``, ``s_r`` the run's warm-up and production strain in steps,
+    ``v_r`` its speed): the fewest K that meets the target costs least.
+    ``T_cp`` cannot fall below the warm-ups of its path, so a target under
+    that floor is met by no K. Candidates are tried in increasing order, and
+    the search stops at the first that meets the target.
+
+    Returns ``(K or None, [(K, core_seconds, critical_seconds), ...])``.
+    """
+    tried = []
+    for count in sorted(candidates):
+        core, critical = evaluate(count)
+        tried.append((count, core, critical))
+        if critical <= target_seconds:
+            return count, tried
+    return None, tried

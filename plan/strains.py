@@ -2,7 +2,8 @@
 workflow").
 
 Fixed strains are the scale's warm-up (``plan.runs.warmup_strain``) and
-``production_strain``. A scale's ``accuracy`` block lets the runs of a class
+its production (``plan.runs.production_strain``: a replica's share of the
+ensemble's with ``ensemble_production``). A scale's ``accuracy`` block lets the runs of a class
 (``N`` or ``N_large``, ``plan.runs.run_class``) stop at target errors between
 strain bounds, and may end the warm-up at the steady state (``--warmup
 auto``). What such a run is expected to need comes from the measured error
@@ -45,7 +46,7 @@ def planned_strains(scale, scene, expected_strain):
     or with the accuracy block the expected ones (an auto warm-up is expected
     to discard its maximum: docs/stopping.md found no measured run steady
     sooner; a production with targets ``expected_strain``)."""
-    warmup, strain = runs.warmup_strain(scale, scene), scale.production_strain
+    warmup, strain = runs.warmup_strain(scale, scene), runs.production_strain(scale, scene)
     spec = production_spec(scale, scene)
     auto = bool(accuracy_block(scale).get("warmup"))
     if spec is None and not auto:

@@ -199,6 +199,48 @@ def test_fixed_strains_and_strains_decided_by_accuracy():
     assert strains.planned_strains(auto, scene.at_rate(1e-2), never) == (0.5, 1.0, True)
 
 
+def test_an_ensemble_produces_what_one_run_would():
+    """With ensemble_production each of K replicas produces 1/K of the
+    strain and keeps its whole warm-up; without it every run produces the
+    scale's production strain (today's plan)."""
+    plain = scale(replicas={"ladder": 4, "sweeps": 4, "scans": 4, "wz": 2})
+    ensemble = scale(replicas={"ladder": 4, "sweeps": 4, "scans": 4, "wz": 2},
+                     ensemble_production=True)
+    ladder = Scene(1.02, 0.652, 1e-4, N=256, replica=3)
+    large = Scene(1.02, 0.652, 1e-4, N=512, replica=1)
+    assert runs.production_strain(plain, ladder) == plain.production_strain == 1.0
+    assert runs.replica_count(ensemble, ladder) == 4
+    assert runs.production_strain(ensemble, ladder) == 0.25
+    assert runs.replica_count(ensemble, large) == 2
+    assert runs.production_strain(ensemble, large) == 0.5
+    warmup, strain, by_accuracy = strains.planned_strains(ensemble, ladder, None)
+    assert (warmup, strain, by_accuracy) == (runs.warmup_strain(ensemble, ladder), 0.25, False)
+    assert plain.problems() == [] and ensemble.problems() == []
+
+
+def test_an_ensemble_needs_one_count_for_the_roles_that_share_runs():
+    """A sweep density or a scan density may be phi_J, so the ladder, the
+    sweeps and the scans share runs: their production share must agree."""
+    uneven = scale(replicas={"ladder": 4}, ensemble_production=True)
+    (problem,) = uneven.problems()
+    assert "ladder (4), sweeps (1), scans (1) must be equal" in problem
+    assert scale(replicas={"ladder": 4}).problems() == []        # whole runs: no conflict
+
+
+def test_the_fewest_replicas_that_meet_a_wall_time_target():
+    """Each replica adds its warm-up (w = 0.5) and produces 1/K of s = 1:
+    CPU ~ K w + s, critical path ~ w + s / K (model of least_replicas)."""
+    def evaluate(count):
+        return count * 0.5 + 1.0, 0.5 + 1.0 / count
+
+    chosen, tried = schedule.least_replicas(evaluate, 0.8)
+    assert chosen == 4 and [t[0] for t in tried] == [1, 2, 4]
+    assert tried[-1] == (4, 3.0, 0.75)
+    assert schedule.least_replicas(evaluate, 1.5)[0] == 1
+    none, tried = schedule.least_replicas(evaluate, 0.5)       # the warm-up's floor
+    assert none is None and [t[0] for t in tried] == list(schedule.REPLICA_CANDIDATES)
+
+
 # ---- the critical path
 
 

@@ -54,6 +54,8 @@ if SCALE not in config["scales"]:
 S = config["scales"][SCALE]
 #: The scale as the run plan reads it (plan/scale.py).
 SCALE_PLAN = plan_scale.Scale.from_settings(SCALE, S)
+for problem in SCALE_PLAN.problems():
+    _config_error(problem)
 #: The swept aspect ratios (fig 2, 3, 4, 7, 9b, 10): every scale runs them.
 SWEPT_ALPHAS = figure_spec.SWEPT_ALPHAS
 for needed in SWEPT_ALPHAS:

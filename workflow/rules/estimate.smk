@@ -4,6 +4,8 @@
 # hours, and the wall time the dependencies between runs impose
 # (plan/schedule.py: the critical path and the make-span on a cluster).
 
+import dataclasses
+import functools
 import math
 import os
 
@@ -13,27 +15,31 @@ from analysis import cost as cost_model
 ESTIMATE_CORES = (32, 256, 1024, 4096)
 
 
-def run_settings(scene):
-    """The settings of a grid run as planned (for the estimate)."""
-    warmup, strain, by_accuracy = plan_strains.planned_strains(SCALE_PLAN, scene,
+def run_settings(scene, scale=None):
+    """The settings of a grid run as planned (for the estimate), by the
+    scale's plan (``scale``, default this scale's)."""
+    scale = scale or SCALE_PLAN
+    warmup, strain, by_accuracy = plan_strains.planned_strains(scale, scene,
                                                                expected_production)
     one_thread = SPEED.run_seconds(scene.alpha, scene.N, scene.gammadot, S["dt"],
                                    S["integrator"], warmup, strain)
     threads = plan_schedule.threads_for(
         one_thread, lambda n: SPEED.speedup(scene.alpha, S["integrator"], n),
-        SCALE_PLAN.most_threads, 3600 * SCALE_PLAN.threads_from_hours)
+        scale.most_threads, 3600 * scale.threads_from_hours)
     return {"path": scene_path(scene), "scene": scene, "alpha": scene.alpha,
             "phi": scene.phi, "gammadot": scene.gammadot, "mu": scene.mu, "N": int(scene.N),
             "dt": S["dt"], "integrator": S["integrator"], "warmup_strain": warmup,
             "strain": strain, "accuracy": by_accuracy, "threads": threads}
 
 
+@functools.cache
 def undetermined_alphas():
     """Aspect ratios whose phi_J is neither configured nor yet determined."""
     return [a for a in plan_runs.scanned_alphas(SCALE_PLAN)
             if not os.path.isfile(phi_J_path(a))]
 
 
+@functools.cache
 def estimated_phi_J(alpha):
     """phi_J(alpha) without running anything: configured, or already
     determined (its file exists), or else a stand-in halfway between the two
@@ -54,25 +60,36 @@ def estimated_phi_J(alpha):
     return value
 
 
-def figure_plan(figure, scenes=None):
+def figure_plan(figure, scenes=None, scale=None):
     """Every run a figure's target makes: its own (``scenes``, default the
     figure's), the phi_J scans behind the phi_J files it reads, and the rate
-    chain below them."""
-    scans = [s for alpha in plan_runs.phi_J_alphas(SCALE_PLAN, figure)
-             for s in plan_runs.phi_J_scan_scenes(SCALE_PLAN, alpha)]
+    chain below them, by the scale's plan (``scale``, default this scale's)."""
+    scale = scale or SCALE_PLAN
+    scans = [s for alpha in plan_runs.phi_J_alphas(scale, figure)
+             for s in plan_runs.phi_J_scan_scenes(scale, alpha)]
     if scenes is None:
-        scenes = plan_runs.figure_scenes(SCALE_PLAN, figure, estimated_phi_J)
-    return [run_settings(s) for s in plan_runs.with_chains(SCALE_PLAN, scenes + scans)]
+        scenes = plan_runs.figure_scenes(scale, figure, estimated_phi_J)
+    return [run_settings(s, scale) for s in plan_runs.with_chains(scale, scenes + scans)]
 
 
-def waits_for(scene):
+def waits_for(scene, scale=None):
     """The runs that must finish before ``scene`` starts: the run it starts
     from, and, at a phi_J still to be determined, the scan that determines it."""
-    before = [p for p in [plan_runs.chain_parent(SCALE_PLAN, scene)] if p is not None]
+    scale = scale or SCALE_PLAN
+    parent = plan_runs.chain_parent(scale, scene)
+    if parent is not None:
+        return [parent]
+    # The top of a ladder at a phi_J to be determined waits for the scan; the
+    # ladder's lower runs wait for it through their chain, and the scan's
+    # runs at its lowest rate for the rest of the scan through theirs.
     if (scene.alpha in undetermined_alphas()
             and math.isclose(scene.phi, estimated_phi_J(scene.alpha), abs_tol=1e-9)):
-        before += plan_runs.phi_J_scan_scenes(SCALE_PLAN, scene.alpha)
-    return before
+        scan = plan_runs.phi_J_scan_scenes(scale, scene.alpha)
+        if not scale.chain_init:
+            return scan
+        lowest = min(s.gammadot for s in scan)
+        return [s for s in scan if s.gammadot == lowest]
+    return []
 
 
 def run_hours(run):
@@ -82,13 +99,62 @@ def run_hours(run):
                              run["threads"]) / 3600
 
 
-def critical_path(runs):
+def critical_path(runs, scale=None):
     """The critical path of ``runs`` (plan.schedule), each on its threads."""
+    scale = scale or SCALE_PLAN
     hours = {run["scene"]: run_hours(run) for run in runs}
     return plan_schedule.critical_path(
-        list(hours), waits_for,
+        list(hours), lambda scene: waits_for(scene, scale),
         lambda scene: 3600 * hours.get(scene) if scene in hours else
-        3600 * run_hours(run_settings(scene)))
+        3600 * run_hours(run_settings(scene, scale)))
+
+
+def replicas_choice_text():
+    """With wall_time_target_days: the fewest replicas a scene (each with
+    its share of the production, ensemble_production) whose plan finishes
+    within the target, separately for the runs at N and at N_large, with
+    the CPU hours and critical path of every count tried (text; "" without
+    a target). Nothing is changed: a scale adopts the choice in config.yaml."""
+    target = SCALE_PLAN.wall_time_target_days
+    if math.isinf(target):
+        return ""
+    lines = [f"Replicas for a critical path of at most {target:g} days "
+             "(wall_time_target_days; each of K replicas produces production_strain / K, "
+             "ensemble_production, and keeps its own warm-up):"]
+    for label, roles, large in (("runs at N", plan_scale.N_ROLES, False),
+                                ("runs at N_large (fig 11c)", ("wz",), True)):
+        if large and SCALE_PLAN.N_large == SCALE_PLAN.N:
+            continue
+
+        def evaluate(count, large=large):
+            # K replicas of a scene are K independent copies of one run with
+            # production_strain / K: the plan of one replica with that share
+            # has the ensemble's critical path and 1/K of its CPU time.
+            scale = dataclasses.replace(
+                SCALE_PLAN, replicas=dict.fromkeys(plan_scale.ROLES, 1),
+                production_strain=SCALE_PLAN.production_strain / count)
+            scenes = {s for figure in FIGURES
+                      for s in plan_runs.figure_scenes(scale, figure, estimated_phi_J)
+                      + [t for a in plan_runs.phi_J_alphas(scale, figure)
+                         for t in plan_runs.phi_J_scan_scenes(scale, a)]}
+            runs = [run_settings(s, scale) for s in plan_runs.with_chains(scale, scenes)
+                    if (plan_runs.run_class(scale, s) == "N_large") == large]
+            core = count * sum(run["threads"] * 3600 * run_hours(run) for run in runs)
+            return core, critical_path(runs, scale).seconds
+
+        chosen, tried = plan_schedule.least_replicas(evaluate, target * plan_schedule.DAY)
+        lines.append(f"  {label}:")
+        for count, core, critical in tried:
+            lines.append(f"    K = {count:>2}: {core / 3600:.4g} CPU hours, critical path "
+                         f"{critical / plan_schedule.DAY:.3g} days")
+        if chosen is None:
+            lines.append(f"    no K up to {tried[-1][0]} meets {target:g} days (the "
+                         "warm-ups on the path alone are longer)")
+        else:
+            keys = ", ".join(f"{role}: {chosen}" for role in roles)
+            lines.append(f"    chosen: K = {chosen} (config.yaml: replicas: {{{keys}}}, "
+                         "ensemble_production: true)")
+    return "\n".join(lines)
 
 
 def wall_time_text(grid):
@@ -143,4 +209,5 @@ def estimate_text():
     table = cost_model.estimate(plan, SPEED)
     return (cost_model.format_estimate(table, SCALE, SPEED, assumptions, critical) + "\n\n"
             + cost_model.format_breakdown(list(grid.values()), SPEED, "N") + "\n\n"
-            + wall_time_text(list(grid.values())))
+            + wall_time_text(list(grid.values()))
+            + ("\n\n" + choice if (choice := replicas_choice_text()) else ""))

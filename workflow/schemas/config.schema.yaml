@@ -157,6 +157,21 @@ $defs:
                    description: "the density sweeps (figs 2, 3, 4, 7, 10)"}
           scans: {type: integer, minimum: 1, maximum: 999,
                   description: "the phi_J scans"}
+      ensemble_production:
+        type: boolean
+        default: false
+        description: >-
+          each of a scene's K replicas produces production_strain / K (the
+          ensemble produces what one run would, its error that of one run; each
+          replica keeps its whole warm-up); the roles of N (ladder, sweeps, scans)
+          then need one count, since they share runs (docs/replicas.md)
+      wall_time_target_days:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          the critical path `estimate` plans for: it prints the fewest replicas
+          (with ensemble_production) whose plan finishes within it, and their CPU
+          hours (docs/replicas.md, "Choosing K")
   accuracy:
     type: object
     description: >-
