@@ -75,6 +75,14 @@ def planned_strains(wildcards):
                                         expected_production)
 
 
+def run_production(wildcards):
+    """The production strain of a run (plan.runs.production_strain): the
+    scale's, or a replica's share of its ensemble's; written exactly."""
+    if not SCALE_PLAN.ensemble_production:
+        return S["production_strain"]
+    return naming.general(plan_runs.production_strain(SCALE_PLAN, wildcards_scene(wildcards)))
+
+
 def longest_strains(wildcards):
     """``(warmup, production)``: the most a grid run may discard and produce
     (plan.strains.longest_strains). The engine cuts this longest run into

@@ -69,7 +69,7 @@ def figure_plan(figure, scenes=None, scale=None):
              for s in plan_runs.phi_J_scan_scenes(scale, alpha)]
     if scenes is None:
         scenes = plan_runs.figure_scenes(scale, figure, estimated_phi_J)
-    return [run_settings(s, scale) for s in plan_runs.with_chains(scale, scenes + scans)]
+    return [run_settings(s, scale) for s in plan_runs.with_chains(scale, [*scenes, *scans])]
 
 
 def waits_for(scene, scale=None):
@@ -134,9 +134,9 @@ def replicas_choice_text():
                 SCALE_PLAN, replicas=dict.fromkeys(plan_scale.ROLES, 1),
                 production_strain=SCALE_PLAN.production_strain / count)
             scenes = {s for figure in FIGURES
-                      for s in plan_runs.figure_scenes(scale, figure, estimated_phi_J)
-                      + [t for a in plan_runs.phi_J_alphas(scale, figure)
-                         for t in plan_runs.phi_J_scan_scenes(scale, a)]}
+                      for s in plan_runs.figure_scenes(scale, figure, estimated_phi_J)}
+            scenes |= {s for figure in FIGURES for a in plan_runs.phi_J_alphas(scale, figure)
+                       for s in plan_runs.phi_J_scan_scenes(scale, a)}
             runs = [run_settings(s, scale) for s in plan_runs.with_chains(scale, scenes)
                     if (plan_runs.run_class(scale, s) == "N_large") == large]
             core = count * sum(run["threads"] * 3600 * run_hours(run) for run in runs)
@@ -207,7 +207,7 @@ def estimate_text():
     grid = {run["path"]: run for figure in FIGURES for run in plan[figure]}
     critical["total"] = critical_path(list(grid.values())).days
     table = cost_model.estimate(plan, SPEED)
-    return (cost_model.format_estimate(table, SCALE, SPEED, assumptions, critical) + "\n\n"
-            + cost_model.format_breakdown(list(grid.values()), SPEED, "N") + "\n\n"
-            + wall_time_text(list(grid.values()))
-            + ("\n\n" + choice if (choice := replicas_choice_text()) else ""))
+    parts = [cost_model.format_estimate(table, SCALE, SPEED, assumptions, critical),
+             cost_model.format_breakdown(list(grid.values()), SPEED, "N"),
+             wall_time_text(list(grid.values())), replicas_choice_text()]
+    return "\n\n".join(part for part in parts if part)

@@ -18,14 +18,6 @@
 # Results follow code: the engine's source hash is a param, so a change of the
 # engine reruns the runs (docs/cluster.md).
 
-def run_production(wildcards):
-    """The production strain of a run (plan.runs.production_strain): the
-    scale's, or a replica's share of its ensemble's; written exactly."""
-    if not SCALE_PLAN.ensemble_production:
-        return S["production_strain"]
-    return naming.general(plan_runs.production_strain(SCALE_PLAN, wildcards_scene(wildcards)))
-
-
 #: The params the two rules share: the scale's settings and the engine's code.
 GRID_RUN_PARAMS = dict(
     engine_source=ENGINE_SOURCE, dt=S["dt"], integrator=S["integrator"],
