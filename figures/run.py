@@ -11,7 +11,8 @@ and the wall time.
 The run file (``engine/output.py``) holds the raw sums each sample measured
 (``p_series``, ``v2_series``, ``contacts_series``, ...), not the summary
 quantities themselves, so each quantity here is a function of those series
-(``QUANTITIES``), the same function ``engine.measure.summarise`` applies to
+(``analysis.observables.QUANTITIES``), the same function
+``engine.measure.summarise`` applies to
 their time averages. A sample's point is that function of the sample; the
 summary line is the function of the averages, which for a ratio (``v/w``,
 ``W``, the fractions) need not be the mean of the plotted points.
@@ -27,6 +28,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+
+from analysis.observables import QUANTITIES, available, scene_of
 
 from .common import LABELS, PAGE_WIDTH, panels, rate_label
 
@@ -60,50 +63,6 @@ class RunViewError(ValueError):
     """A run file cannot be viewed as asked (one-line message)."""
 
 
-def _sqrt(x):
-    with np.errstate(invalid="ignore"):
-        return np.sqrt(np.where(np.asarray(x) >= 0, x, np.nan))
-
-
-def _W(wbody2):
-    """(w~2_rms + w~3_rms) / (2 w~1_rms), body axis 1 the symmetry axis."""
-    rms = _sqrt(wbody2)
-    return (rms[..., 1] + rms[..., 2]) / (2.0 * rms[..., 0])
-
-
-def _total(s):
-    """T + X + R of the contact sums."""
-    return s["vT2"] + 2.0 * s["vTR"] + s["vR2"]
-
-
-#: Quantity -> (series it is a function of, function of a dict of those
-#: series (per sample, or their averages), the shear rate and N).
-QUANTITIES = {
-    "p": (("p",), lambda s, g, n: s["p"]),
-    "sigma": (("sigma",), lambda s, g, n: s["sigma"]),
-    "eta": (("sigma",), lambda s, g, n: s["sigma"] / g),
-    "power_in": (("power_in",), lambda s, g, n: s["power_in"]),
-    "v": (("v2",), lambda s, g, n: _sqrt(s["v2"])),
-    "w": (("w2",), lambda s, g, n: _sqrt(s["w2"])),
-    "v_over_w": (("v2", "w2"), lambda s, g, n: _sqrt(s["v2"]) / _sqrt(s["w2"])),
-    "W": (("wbody2",), lambda s, g, n: _W(s["wbody2"])),
-    "wz_over_gammadot": (("wz",), lambda s, g, n: s["wz"] / g),
-    "frac_T": (("vT2", "vTR", "vR2"), lambda s, g, n: s["vT2"] / _total(s)),
-    "frac_X": (("vT2", "vTR", "vR2"), lambda s, g, n: 2.0 * s["vTR"] / _total(s)),
-    "frac_R": (("vT2", "vTR", "vR2"), lambda s, g, n: s["vR2"] / _total(s)),
-    "gRT": (("vT2", "vTR", "vR2"),
-            lambda s, g, n: s["vTR"] / (_sqrt(s["vT2"]) * _sqrt(s["vR2"]))),
-    "vC_over_gammadot": (("vT2", "vTR", "vR2", "contacts"),
-                         lambda s, g, n: _sqrt(_total(s) / s["contacts"]) / g),
-    "z": (("contacts",), lambda s, g, n: 2.0 * s["contacts"] / n),
-    "power_dissipated": (("power_dissipated",), lambda s, g, n: s["power_dissipated"]),
-    "power_balance": (("power_in", "power_dissipated"),
-                      lambda s, g, n: s["power_in"] - s["power_dissipated"]),
-    "elastic_energy": (("elastic_energy",), lambda s, g, n: s["elastic_energy"]),
-    "kinetic_energy": (("kinetic_energy",), lambda s, g, n: s["kinetic_energy"]),
-}
-
-
 def label(name):
     return RUN_LABELS.get(name, LABELS.get(name, name))
 
@@ -133,20 +92,10 @@ def read(path):
     return ds
 
 
-def available(ds):
-    """Quantities the run file can show: its series hold their inputs."""
-    return [name for name, (needs, _) in QUANTITIES.items()
-            if all(f"{k}_series" in ds for k in needs)]
-
-
-def _scene(ds):
-    return float(ds.attrs["gammadot"]), int(ds.attrs["N"])
-
-
 def sample_values(ds, name):
     """The instantaneous ``name`` of every sample (along ``strain``)."""
     needs, function = QUANTITIES[name]
-    g, n = _scene(ds)
+    g, n = scene_of(ds)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.asarray(function({k: ds[f"{k}_series"].values for k in needs}, g, n),
                           dtype=float)
@@ -156,7 +105,7 @@ def value_of_averages(ds, name):
     """``name`` as a function of the time-averaged series: the run's summary
     value (``engine.measure.summarise``) recomputed from its series."""
     needs, function = QUANTITIES[name]
-    g, n = _scene(ds)
+    g, n = scene_of(ds)
     with np.errstate(divide="ignore", invalid="ignore"):
         return float(function({k: ds[f"{k}_series"].values.mean(axis=0) for k in needs},
                               g, n))
