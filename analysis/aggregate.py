@@ -107,7 +107,8 @@ def aggregate(paths):
     steps of all of them, and the run files joined by "; "."""
     import xarray as xr
 
-    runs = [(open_dataset(path), str(path)) for path in dict.fromkeys(str(p) for p in paths)]
+    runs = [(reestimated(open_dataset(path)), str(path))
+            for path in dict.fromkeys(str(p) for p in paths)]
     names, meta = [], {}
     for ds, _ in runs:
         for name in summary_names(ds):
@@ -119,14 +120,26 @@ def aggregate(paths):
         missing = next((p for ds, p in runs if key not in ds.attrs), None)
         if missing is not None:
             raise AggregationError(f"aggregate: {missing} has no attribute {key}")
-    groups = _replica_groups(runs)
+    groups = replica_groups(runs)
     most = max(len(group) for group in groups)
     variables = {}
     for name in names:
         estimates = [_ensemble(group, name) for group in groups]
-        variables[name] = xr.Variable(("run",), np.array([e[0] for e in estimates]), meta[name])
+        variables[name] = xr.Variable(("run",), np.array([e[0] for e in estimates]),
+                                      {k: v for k, v in meta[name].items()
+                                       if k not in RUN_ERROR_ATTRIBUTES})
         variables[f"{name}_err"] = xr.Variable(("run",), np.array([e[1] for e in estimates]),
                                                meta[f"{name}_err"])
+        variables[f"{name}_reliable"] = xr.Variable(
+            ("run",), np.array([e[2] for e in estimates], dtype=float),
+            {"long_name": f"1 where the error of {name} is reliable (docs/errors.md: a single "
+                          "run's by its error of the error, an ensemble's by its degrees of "
+                          "freedom)"})
+        variables[f"{name}_err_blocking"] = xr.Variable(
+            ("run",), np.array([_blocking_error(group, name) for group in groups]),
+            {"long_name": f"the engine's blocking error of {name} as the run file holds it "
+                          "(timeseries/errors.py; of a scene with replicas: their ensemble "
+                          "from these errors)"})
         if most > 1:
             for key, what in ((name, "value"), (f"{name}_err", "own error")):
                 table = np.full((len(groups), most), np.nan)
@@ -172,7 +185,7 @@ def _scalar(ds, key):
     return float(ds[key].values) if key in ds else np.nan
 
 
-def _replica_groups(runs):
+def replica_groups(runs):
     """The runs grouped by scene, each group in the order of its seeds;
     ``AggregationError`` for two runs of one scene with the same seed."""
     groups = {}
@@ -193,18 +206,83 @@ def _replica_groups(runs):
     return list(groups.values())
 
 
-def _ensemble(group, name):
-    """``(value, error)`` of summary ``name`` over a scene's replicas."""
+#: Attributes of a run's summary value that describe its own error analysis
+#: (not carried to the table, which holds ``<name>_reliable``).
+RUN_ERROR_ATTRIBUTES = ("block_size", "error_reliable", "error_dof", "error_method")
+#: The engine's error of a value, kept beside the re-estimated one.
+BLOCKING_SUFFIX = "_err_blocking"
+
+
+def reestimated(ds):
+    """A run file with the errors of its summary values recomputed from its
+    stored series by the Gamma method (analysis/errors.py): ``<name>_err``
+    replaced, the engine's own error kept as ``<name>_err_blocking``, and on
+    ``<name>`` the attributes ``error_method`` ("gamma"), ``error_dof`` and
+    ``error_reliable`` of the new error. A value without series (or a file
+    without any) keeps the engine's error and flag (``error_method``
+    "blocking", ``error_dof`` its blocks less one)."""
+    from .errors import run_estimates
+
+    estimates = run_estimates(ds) if "strain" in ds.dims else {}
+    ds = ds.copy()
+    for name in summary_names(ds):
+        old = ds[f"{name}_err"]
+        ds[f"{name}{BLOCKING_SUFFIX}"] = old.copy()
+        attrs = dict(ds[name].attrs)
+        if name in estimates:
+            e = estimates[name]
+            ds[f"{name}_err"] = old.copy(data=np.float64(e["error"]))
+            ds[f"{name}_err"].attrs["long_name"] = (
+                f"statistical error of {name} (Gamma method with an automatic window, "
+                "recomputed from the series: analysis/errors.py)")
+            attrs.update(error_method="gamma", error_dof=float(e["dof"]),
+                         error_reliable=int(e["reliable"]))
+        else:
+            blocks = int(ds.attrs.get("samples", 0)) // max(1, int(attrs.get("block_size", 1)))
+            attrs.update(error_method="blocking", error_dof=float(max(blocks - 1, 0)),
+                         error_reliable=int(attrs.get("error_reliable", 0)))
+        ds[name].attrs = attrs
+    return ds
+
+
+def _ensemble(group, name, suffix="_err"):
+    """``(value, error, reliable)`` of summary ``name`` over a scene's
+    replicas, from their errors ``name + suffix``. One run: its own error and
+    flag. Replicas (analysis/replicas.py): the ensemble is reliable where
+    its degrees of freedom (``K - 1`` from the spread, plus the replicas' own
+    where all of those are reliable and pooled) make the relative error of
+    the error ``1 / sqrt(2 dof)`` at most ``errors.RELATIVE_PRECISION``."""
+    from .errors import RELATIVE_PRECISION
+
+    def attr(ds, key, default):
+        return ds[name].attrs.get(key, default) if name in ds else default
+
     if len(group) == 1:
         ds = group[0][0]
-        return _scalar(ds, name), _scalar(ds, f"{name}_err")
-    # The blocks of a replica's error analysis: its samples over the block
-    # length recorded with the value (engine.output).
+        return _scalar(ds, name), _scalar(ds, f"{name}{suffix}"), int(attr(ds, "error_reliable", 0))
+    # The own errors' degrees of freedom plus one: the "blocks" of replicas.ensemble.
+    blocks = [float(attr(ds, "error_dof", 0.0)) + 1.0 for ds, _ in group]
+    mean, error, how = replicas.ensemble([_scalar(ds, name) for ds, _ in group],
+                                         [_scalar(ds, f"{name}{suffix}") for ds, _ in group],
+                                         blocks)
+    values = [_scalar(ds, name) for ds, _ in group]
+    dof = sum(np.isfinite(values)) - 1
+    if how == "pooled" and all(int(attr(ds, "error_reliable", 0)) for ds, _ in group):
+        dof += sum(b - 1 for b in blocks)
+    reliable = dof > 0 and 1.0 / np.sqrt(2.0 * dof) <= RELATIVE_PRECISION
+    return mean, error, int(reliable)
+
+
+def _blocking_error(group, name):
+    """The error of ``name`` from the engine's blocking errors alone (one
+    run: its own; replicas: their ensemble with those errors)."""
+    if len(group) == 1:
+        return _scalar(group[0][0], f"{name}{BLOCKING_SUFFIX}")
     blocks = [int(ds.attrs.get("samples", 0)) // max(1, int(ds[name].attrs.get("block_size", 1)))
               if name in ds else 0 for ds, _ in group]
-    mean, error, _ = replicas.ensemble([_scalar(ds, name) for ds, _ in group],
-                                       [_scalar(ds, f"{name}_err") for ds, _ in group], blocks)
-    return mean, error
+    return replicas.ensemble([_scalar(ds, name) for ds, _ in group],
+                             [_scalar(ds, f"{name}{BLOCKING_SUFFIX}") for ds, _ in group],
+                             blocks)[1]
 
 
 def _provenance(group, key):

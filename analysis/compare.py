@@ -120,6 +120,9 @@ class Item:
     configured: bool = False
     text: str = ""  # where it comes from, if not one scene (a ratio)
     group: str = ""  # the same without the rate (a ratio's scenes)
+    #: whether its error is flagged reliable (docs/errors.md): a run's
+    #: ``<name>_reliable``; a fit's points all reliable; a ratio's both sides
+    reliable: bool = True
 
     def key(self, name):
         return round(float(getattr(self, name)), 9)
@@ -267,14 +270,17 @@ def _run_items(data, spec, needs):
             scene["phi"] = float(phi)
         runs = data.select(**scene)
         err_name = f"{variable}_err"
+        flag_name = f"{variable}_reliable"
         for k in range(runs.sizes["run"]):
             value = float(runs[variable].values[k])
             err = float(runs[err_name].values[k]) if err_name in runs else math.nan
+            reliable = bool(runs[flag_name].values[k] >= 0.5) if flag_name in runs else True
             run_phi = float(runs["phi"].values[k])
             if not np.isfinite(value) or not _phi_ok(run_phi, spec):
                 continue
             g = float(runs["gammadot"].values[k])
-            items.append(Item(sign * value, err, alpha, run_phi, g, mu, N, (g,)))
+            items.append(Item(sign * value, err, alpha, run_phi, g, mu, N, (g,),
+                              reliable=reliable))
     if spec.get("phi") == "lowest" and items:
         lowest = {}
         for item in items:
@@ -347,7 +353,7 @@ def _extrapolated_items(data, spec):
                             f"({len(rates)} rates, a fit needs 4)")
             continue
         items.append(Item(sign * fit.Q0, fit.Q0_err, alpha, phi, math.nan, mu, N, fit.rates,
-                          fit.problem))
+                          fit.problem, reliable=not fit.unreliable))
     if not items and not problems:
         problems.append(f"no aspect ratio selected for {variable}")
     return Gathered(items, problems)
@@ -439,7 +445,8 @@ def _ratio(data, spec, needs):
                           else math.nan, a.mu if a.mu == b.mu else math.nan, a.N,
                           tuple(sorted(set(a.rates) | set(b.rates))),
                           "; ".join(p for p in (a.problem, b.problem) if p),
-                          text=_ratio_text(a, b), group=_ratio_text(a, b, rate=False)))
+                          text=_ratio_text(a, b), group=_ratio_text(a, b, rate=False),
+                          reliable=a.reliable and b.reliable))
     if not items and lists[0] and lists[1]:
         problems.append("no pair of distinct runs for the ratio (numerator and denominator "
                         "are the same run, or share no " + (", ".join(pair) or "run") + ")")
@@ -880,12 +887,23 @@ def evaluate(data, check):
         if result.verdict is None:
             problems.append(result.how)
             result.how = ""
+        else:
+            result.how += unreliable_note(usable)
     at = location(items) if items else ""
     if problems:
         return Outcome(NOT_COMPARABLE, result.ours, result.ours_err, result.how,
                        "; ".join(dict.fromkeys(p for p in problems if p)), rates, Ns, at)
     return Outcome(result.verdict, result.ours, result.ours_err, result.how, "", rates, Ns,
                    at)
+
+
+def unreliable_note(items):
+    """The note of a test that used errors flagged unreliable
+    (docs/errors.md): how many of its values; "" where none."""
+    count = sum(not i.reliable for i in items if np.isfinite(i.err))
+    if not count:
+        return ""
+    return f" [errors of {count} of {len(items)} values flagged unreliable]"
 
 
 def _note(outcome):

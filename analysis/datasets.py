@@ -93,6 +93,9 @@ class Fit:
     b: float
     converged: bool
     rates: tuple = ()
+    #: points whose error is flagged unreliable (docs/errors.md; their fit's
+    #: errors carry the Birge factor, analysis/fits.py)
+    unreliable: int = 0
 
     def curve(self, gammadot):
         """The fitted curve at ``gammadot``."""
@@ -241,7 +244,7 @@ class Datasets:
         return Fit(variable, float(alpha), float(phi), float(mu), int(N), Q0,
                    float(part("0_err")), float(part("a")), float(part("b")),
                    bool(part("converged", True)),
-                   self.rates_of(variable, alpha, phi, mu, N))
+                   self.rates_of(variable, alpha, phi, mu, N), int(part("unreliable", 0)))
 
 
 def load(runs_path, extrapolations_path, phi_J_paths):

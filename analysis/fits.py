@@ -38,6 +38,7 @@ stated errors over many noisy synthetic data sets, input validation, the
 Dataset-level fit and its netCDF round trip).
 """
 from dataclasses import dataclass, field
+import math
 import warnings
 
 import numpy as np
@@ -67,7 +68,7 @@ EXTRAPOLATED = ("W", "v_over_w", "frac_T", "frac_X", "frac_R", "wz_over_gammadot
 #: The variables of the fit of a quantity ``X`` in ``extrapolations.nc``, by
 #: suffix: ``X_0``, ``X_0_err``, ... (:func:`fit_dataset`, :func:`fit_variable`).
 FIT_PARTS = ("0", "0_err", "a", "a_err", "b", "b_err", "cov", "chi2", "dof", "n",
-             "converged")
+             "converged", "unreliable", "birge")
 
 
 def fit_variable(name, part):
@@ -264,8 +265,12 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
     Returns a Dataset over the other dimensions with, for each ``X``:
     ``X_0, X_0_err, X_a, X_a_err, X_b, X_b_err`` (values and one-sigma errors),
     ``X_cov`` (covariance of ``(Q0, a, b)`` over ``fit_param x fit_param2``),
-    ``X_chi2, X_dof, X_n, X_converged``, each with ``units`` and ``long_name``
-    attributes; suitable for ``extrapolations.nc``.
+    ``X_chi2, X_dof, X_n, X_converged``, ``X_unreliable`` (points whose
+    ``X_reliable`` is 0, docs/errors.md) and ``X_birge``: where such points
+    are used, the errors and covariance are multiplied by ``sqrt(max(1,
+    chi2/dof))`` (errors not trusted as absolute), else ``X_birge = 1``;
+    each with ``units`` and ``long_name`` attributes; suitable for
+    ``extrapolations.nc``.
     """
     if dim not in ds.dims:
         raise ValueError(f"dataset has no dimension {dim!r}")
@@ -292,6 +297,11 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
                ("Q0", "Q0_err", "a", "a_err", "b", "b_err", "chi2")}
         dof = np.zeros(Y.shape[0], dtype=np.int64)
         npts = np.zeros(Y.shape[0], dtype=np.int64)
+        R = (ds[f"{name}_reliable"].broadcast_like(val).transpose(*val.dims).values
+             .reshape(-1, g.size) if f"{name}_reliable" in ds.data_vars
+             else np.ones_like(Y))
+        unreliable = np.zeros(Y.shape[0], dtype=np.int64)
+        birge = np.ones(Y.shape[0])
         conv = np.zeros(Y.shape[0], dtype=bool)
         cov = np.full((Y.shape[0], 3, 3), np.nan)
         for row in range(Y.shape[0]):
@@ -308,6 +318,15 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
             for key in res:
                 res[key][row] = getattr(fit, key)
             dof[row], conv[row], cov[row] = fit.dof, fit.converged, fit.cov
+            # Points whose error is flagged unreliable (docs/errors.md): the
+            # errors are not trusted as absolute, so the parameter errors take
+            # the Birge factor sqrt(max(1, chi2/dof)).
+            unreliable[row] = int(np.sum(R[row, keep] < 0.5))
+            if unreliable[row] and fit.dof > 0 and np.isfinite(fit.chi2):
+                birge[row] = math.sqrt(max(1.0, fit.chi2 / fit.dof))
+                for key in ("Q0_err", "a_err", "b_err"):
+                    res[key][row] *= birge[row]
+                cov[row] = cov[row] * birge[row] ** 2
 
         coords = {d: val[d] for d in other if d in val.coords}
         units = ds[name].attrs.get("units", "1")
@@ -330,6 +349,10 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
         put("dof", dof, "1", f"degrees of freedom of the fit of {name} (n - 3)")
         put("n", npts, "1", f"number of shear rates in the fit of {name}")
         put("converged", conv, "1", f"whether the fit of {name} converged")
+        put("unreliable", unreliable, "1",
+            f"points of the fit of {name} whose error is flagged unreliable")
+        put("birge", birge, "1", f"factor sqrt(max(1, chi2/dof)) on the errors of the fit of "
+                                 f"{name} (1 where every point's error is reliable)")
 
     result = xr.Dataset(out).assign_coords(fit_param=list(PARAMS), fit_param2=list(PARAMS))
     result.attrs = {
@@ -338,7 +361,8 @@ def fit_dataset(ds, dim="gammadot", variables=None, b_bounds=B_BOUNDS):
         "method": ("weighted least squares (scipy curve_fit, absolute_sigma=True) on the "
                    "statistical errors X_err; start from a grid over b with linear "
                    "least squares for X_0, X_a; errors from the covariance, not rescaled "
-                   "by chi2/dof"),
+                   "by chi2/dof, except where points' errors are flagged unreliable "
+                   "(X_unreliable > 0): then times X_birge = sqrt(max(1, chi2/dof))"),
         "b_bounds": list(map(float, b_bounds)),
     }
     return result

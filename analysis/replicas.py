@@ -2,7 +2,9 @@
 error of that mean (docs/model.md, "Replicas").
 
 Replica k reports a mean ``x_k`` over its production with its own error
-``s_k`` (blocking over ``n_k`` blocks, timeseries/errors.py). The replicas
+``s_k`` (at aggregation the Gamma-method error recomputed from its series,
+analysis/errors.py, with ``n_k - 1`` degrees of freedom; for a run without
+series the engine's blocking over ``n_k`` blocks, timeseries/errors.py). The replicas
 have equal strains, so the ensemble mean is the plain mean
 
     x = (1/K) sum_k x_k.
@@ -49,7 +51,9 @@ def student_t_one_sigma(dof):
 def ensemble(values, errors, blocks):
     """``(mean, error, how)`` of replicas with means ``values``, own errors
     ``errors`` and blocks ``blocks`` of their error analysis (module
-    docstring). ``how``: ``"own"`` (one replica), ``"pooled"`` or
+    docstring): ``n_k``, an own error's degrees of freedom plus one (the
+    blocks of a blocking error; ``n / (2W + 1) + 1`` of a Gamma-method error,
+    analysis/errors.py eq. (E6); fractional values are taken as they are). ``how``: ``"own"`` (one replica), ``"pooled"`` or
     ``"spread"``. Replicas whose value is NaN are left out; with none left the
     result is NaN."""
     from scipy import stats

@@ -186,14 +186,27 @@ def has(ds, name):
 
 def errorbar(ax, x, ds, name, scale=None, **style):
     """``ds[name]`` with its error bars against ``x``; ``scale`` multiplies
-    both (e.g. ``-1/gammadot``)."""
+    both (e.g. ``-1/gammadot``). Points whose error is flagged unreliable
+    (``<name>_reliable`` 0, docs/errors.md) are drawn again on top with an
+    open (white) marker of the same colour, outside the legend."""
     y = np.asarray(ds[name].values, dtype=float)
     err = np.asarray(ds[f"{name}_err"].values, dtype=float) if f"{name}_err" in ds \
         else None
     if scale is not None:
         y = y * scale
         err = None if err is None else err * np.abs(scale)
-    return ax.errorbar(x, y, yerr=err, **style)
+    drawn = ax.errorbar(x, y, yerr=err, **style)
+    flag = f"{name}_reliable"
+    if flag in ds and style.get("marker", plt.rcParams["lines.marker"]) not in (None, "", "none"):
+        open_ = np.asarray(ds[flag].values, dtype=float) < 0.5
+        open_ &= np.isfinite(y)
+        if open_.any():
+            ax.plot(np.asarray(x, dtype=float)[open_], y[open_], ls="none",
+                    marker=style.get("marker", plt.rcParams["lines.marker"]),
+                    ms=style.get("ms", style.get("markersize", plt.rcParams["lines.markersize"])),
+                    mfc="white", mec=drawn.lines[0].get_color(), label="_nolegend_",
+                    zorder=drawn.lines[0].get_zorder() + 0.1)
+    return drawn
 
 
 def plot_against_phi(ax, data, name, alpha, rates, mu=math.inf, phi_min=0.0,
