@@ -91,6 +91,23 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
+    # The error check (`snakemake error_check`, docs/errors.md): 16 seeds of
+    # scenes dense (at phi_J) and dilute, spheres and spheroids, at two rates;
+    # the spread of the 16 means against each run's reported error. Replica 0
+    # is the scale's own run; at 1e-3 each replica runs its own chain from
+    # 1e-2. About 40 CPU minutes.
+    error_check:
+      replicas: 16
+      scenes:
+        - {alpha: 1.0, phi: 0.648, gammadot: 1.0e-2}
+        - {alpha: 1.0, phi: 0.648, gammadot: 1.0e-3}
+        - {alpha: 1.02, phi: 0.652, gammadot: 1.0e-2}
+        - {alpha: 1.02, phi: 0.652, gammadot: 1.0e-3}
+        - {alpha: 1.0, phi: 0.54, gammadot: 1.0e-2}
+        - {alpha: 1.0, phi: 0.54, gammadot: 1.0e-3}
+        - {alpha: 1.02, phi: 0.54, gammadot: 1.0e-2}
+        - {alpha: 1.02, phi: 0.54, gammadot: 1.0e-3}
+        - {alpha: 2.0, phi: 0.70, gammadot: 1.0e-2}
     # The cost-accuracy study (`snakemake cost`): about ten CPU minutes.
     # 4 replicas of strain 8 (in standard strains 1): the deviation's error is
     # sqrt(2 / 32) = 0.25 sigma_std, so a systematic error of 0.5 sigma_std

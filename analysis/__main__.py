@@ -13,6 +13,8 @@
     python -m analysis accuracy RUN.nc ... [--target NAME=ERR|NAME=PCT%] [--csv OUT.csv]
     python -m analysis error-per-strain RUN.nc|DIR ... --out ERRORS.yaml [--reference-N N] \
         [--max-rate G]
+    python -m analysis replicas-check --N-large N --N N --csv OUT.csv --md OUT.md RUN.nc ...
+    python -m analysis error-check --csv OUT.csv --nc OUT.nc --md OUT.md RUN.nc ...
 
 Each prints a one-line error and exits 2 on bad input.
 """
@@ -273,6 +275,19 @@ def _replicas_check(args):
         f"{n} {v}" for v, n in sorted(counts.items())) + f"; wrote {args.csv} and {args.md}")
 
 
+def _error_check(args):
+    from . import spread
+
+    rows = spread.spread_table(args.runs)
+    if not len(rows):
+        raise ValueError("error-check: no scene has a run of the check's observables")
+    spread.write_table(rows, args.csv, args.nc, args.md, args.command)
+    print(f"error check: {rows[['alpha', 'phi', 'gammadot', 'N']].drop_duplicates().shape[0]} "
+          f"scenes, {len(rows)} rows; median ratio blocking "
+          f"{rows['ratio_blocking'].median():.2f}, gamma {rows['ratio_gamma'].median():.2f}; "
+          f"wrote {args.csv}, {args.nc} and {args.md}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m analysis")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -377,6 +392,14 @@ def main(argv=None):
     p.add_argument("--csv", required=True, help="the table to write (CSV)")
     p.add_argument("--md", required=True, help="the table to write (Markdown)")
     p.set_defaults(handler=_replicas_check)
+    p = sub.add_parser("error-check",
+                       help="the spread of K seeds of each scene against the errors each run "
+                            "reports, old and new (analysis/spread.py)")
+    p.add_argument("runs", nargs="+", help="run files: at least 3 replicas of each scene")
+    p.add_argument("--csv", required=True, help="the table to write (CSV)")
+    p.add_argument("--nc", required=True, help="the table to write (netCDF)")
+    p.add_argument("--md", required=True, help="the table to write (Markdown)")
+    p.set_defaults(handler=_error_check)
     args = parser.parse_args(argv)
     args.command = aggregation.command_line(
         ["python -m analysis", *(sys.argv[1:] if argv is None else argv)])

@@ -251,3 +251,18 @@ def headline_scenes(scale, phi_J):
     values at gammadot -> 0 rest on: docs/figures.md, figs 3c, 8, 9a, 11a/b).
     They are fig 8's runs."""
     return figure_scenes(scale, "fig8", phi_J)
+
+
+def error_check_scenes(scale):
+    """The runs of the error check (docs/errors.md): each scene of the
+    scale's ``error_check.scenes`` (alpha, phi, gammadot; N and mu the
+    scale's N and no cap) as ``error_check.replicas`` independent replicas.
+    Replica 0 is the scale's own run of that scene where it has one; at a
+    lower rate each replica starts from its own chain (``chain_parent``).
+    ValueError where the scale has no ``error_check`` block."""
+    block = scale.settings.get("error_check")
+    if not block:
+        raise ValueError(f"scale {scale.name} has no error_check block (config.yaml)")
+    scenes = [Scene(float(s["alpha"]), float(s["phi"]), float(s["gammadot"]), INF, scale.N)
+              for s in block["scenes"]]
+    return _replicated(scenes, int(block["replicas"]))

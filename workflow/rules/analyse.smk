@@ -147,3 +147,24 @@ rule replicas_check:
     shell:
         "$SHEARJAM_PYTHON -m analysis replicas-check --N-large {params.N_large}"
         " --N {params.N} --csv {output.csv} --md {output.md} {input.runs} > {log} 2>&1"
+
+
+# The error check (docs/errors.md): K seeds of chosen scenes, the spread of
+# their means against the errors each run reports (the engine's blocking
+# error and the Gamma-method error recomputed from the stored series), for
+# scales with an error_check block (`snakemake --cores 2 error_check`).
+rule error_check:
+    conda:
+        "../envs/shearjam.yaml"
+    input:
+        runs=lambda wc: [scene_path(s) for s in plan_runs.error_check_scenes(SCALE_PLAN)],
+        code=ANALYSIS_SOURCES,
+    output:
+        csv=f"results/{SCALE}/error-check.csv",
+        nc=f"results/{SCALE}/error-check.nc",
+        md=f"results/{SCALE}/error-check.md",
+    log:
+        f"results/{SCALE}/logs/error-check.log",
+    shell:
+        "$SHEARJAM_PYTHON -m analysis error-check --csv {output.csv} --nc {output.nc}"
+        " --md {output.md} {input.runs} > {log} 2>&1"

@@ -140,6 +140,27 @@ $defs:
           N_large and as this many replicas of N (docs/replicas.md)
         properties:
           replicas: {type: integer, minimum: 2, maximum: 999}
+      error_check:
+        type: object
+        additionalProperties: false
+        required: [replicas, scenes]
+        description: >-
+          the error check (snakemake error_check): each scene as this many independent
+          replicas; the spread of their means against the errors each run reports
+          (docs/errors.md)
+        properties:
+          replicas: {type: integer, minimum: 3, maximum: 999}
+          scenes:
+            type: array
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [alpha, phi, gammadot]
+              properties:
+                alpha: {type: number, minimum: 1.0}
+                phi: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+                gammadot: {type: number, exclusiveMinimum: 0}
       replicas:
         type: object
         additionalProperties: false
