@@ -432,7 +432,8 @@ def format_breakdown(runs, speed, key):
 
 
 def read_cost_run(path):
-    """One run of the study: its settings, CPU times and observables, or
+    """One run of the study: its settings, CPU times and observables (with
+    the Gamma-method errors recomputed from its series, docs/errors.md), or
     ``status = "unstable"`` for a run the engine stopped with a numerical
     instability (written by ``record_unstable``)."""
     import xarray as xr
@@ -449,6 +450,10 @@ def read_cost_run(path):
     if attrs.get("status") == "unstable":
         return {"status": "unstable", "message": str(attrs.get("message", ""))}
     record = {"status": "ok", "message": ""}
+    # the errors recomputed from the run's series (analysis/errors.py)
+    from .aggregate import reestimated
+
+    ds = reestimated(ds)
     for key in ("dt", "integrator", "contact_tolerance", "production_strain",
                 "warmup_strain", "N", "gammadot", "steps", "cpu_time",
                 "stepping_cpu_time", "wall_time"):

@@ -176,3 +176,89 @@ def test_the_command_writes_three_tables_and_refuses_lone_runs(tmp_path, capsys)
                           "--md", str(out["md"]), *paths[:2]]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: error-check: the scene") and err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------
+# what the aggregation, the fits and the comparison make of the new errors
+
+
+def test_aggregation_recomputes_the_errors_and_keeps_the_engine_s(tmp_path):
+    from analysis.aggregate import aggregate
+
+    paths = fake_replicas(tmp_path, 3, n=2048, scale=0.5, seed=5)
+    one = aggregate(paths[:1])
+    with xr.open_dataset(paths[0], engine="netcdf4") as ds:
+        stored = float(ds["p_err"])
+        expected = errors.mean_error(ds["p_series"].values)
+    assert float(one["p_err"][0]) == pytest.approx(expected["error"], rel=1e-12)
+    assert float(one["p_err_blocking"][0]) == pytest.approx(stored, rel=1e-12)
+    assert float(one["p_reliable"][0]) == float(expected["reliable"])
+    assert "block_size" not in one["p"].attrs and "error_reliable" not in one["p"].attrs
+    # three replicas: their ensemble, unreliable with 2 + own degrees of freedom
+    # only where all own errors are reliable and pooled
+    three = aggregate(paths)
+    assert int(three["replicas"][0]) == 3
+    assert np.all(three["p_err_replicas"].values[0] > np.array(
+        [float(xr.open_dataset(p)["p_err"]) for p in paths]))   # the gamma errors, not half
+
+
+def test_an_ensemble_is_reliable_by_its_degrees_of_freedom(tmp_path):
+    """Own errors all unreliable (short series): the spread's K - 1 degrees
+    of freedom decide, reliable from K = 9 (1/sqrt(2 * 8) = 0.25)."""
+    from analysis.aggregate import aggregate
+
+    paths = fake_replicas(tmp_path, 9, n=100, phi=0.95, seed=6)
+    assert float(aggregate(paths[:8])["p_reliable"][0]) == 0.0
+    assert float(aggregate(paths)["p_reliable"][0]) == 1.0
+
+
+def ladder(reliable, noise=0.0, seed=0):
+    """Four rates of Q = 1 + gammadot^0.5 (errors 0.01, ``noise`` times them
+    added), with the flag ``Q_reliable``."""
+    g = np.array([1e-4, 1e-3, 1e-2, 1e-1])
+    rng = np.random.default_rng(seed)
+    q = 1 + g ** 0.5 + noise * 0.01 * rng.normal(size=4)
+    return xr.Dataset({"Q": ("gammadot", q), "Q_err": ("gammadot", np.full(4, 0.01)),
+                       "Q_reliable": ("gammadot", np.full(4, float(reliable)))},
+                      coords={"gammadot": g})
+
+
+def test_a_fit_on_unreliable_errors_takes_the_birge_factor():
+    from analysis.fits import fit_dataset
+
+    trusted = fit_dataset(ladder(True, noise=5.0, seed=1))
+    doubted = fit_dataset(ladder(False, noise=5.0, seed=1))
+    assert int(trusted["Q_unreliable"]) == 0 and float(trusted["Q_birge"]) == 1.0
+    assert int(doubted["Q_unreliable"]) == 4
+    chi2, dof = float(doubted["Q_chi2"]), int(doubted["Q_dof"])
+    assert chi2 / dof > 1
+    assert float(doubted["Q_0_err"]) == pytest.approx(
+        float(trusted["Q_0_err"]) * math.sqrt(chi2 / dof), rel=1e-9)
+
+
+def test_the_comparison_notes_errors_flagged_unreliable():
+    from analysis import compare
+
+    items = [compare.Item(1.0, 0.1, 1.02), compare.Item(1.0, 0.1, 1.5, reliable=False),
+             compare.Item(1.0, math.nan, 2.0, reliable=False)]
+    assert compare.unreliable_note(items) == " [errors of 1 of 3 values flagged unreliable]"
+    assert compare.unreliable_note(items[:1]) == ""
+
+
+def test_the_figures_draw_points_with_unreliable_errors_open():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from figures.common import errorbar
+
+    ds = ladder(True)
+    ds["Q_reliable"] = ("gammadot", [1.0, 0.0, 1.0, 0.0])
+    fig, ax = plt.subplots()
+    errorbar(ax, ds["gammadot"].values, ds, "Q", marker="o", color="C2", label="Q")
+    open_ = [line for line in ax.lines if line.get_markerfacecolor() == "white"]
+    assert len(open_) == 1
+    assert list(open_[0].get_xdata()) == [1e-3, 1e-1]
+    assert open_[0].get_label() == "_nolegend_"
+    plt.close(fig)

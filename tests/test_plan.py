@@ -236,3 +236,27 @@ def test_long_runs_ask_for_the_threads_that_pay():
     assert scale().most_threads == 1
     paper = scale("paper", threads={"most": 2, "from_hours": 24})
     assert (paper.most_threads, paper.threads_from_hours) == (2, 24.0)
+
+
+# ---- the error check (docs/errors.md)
+
+
+def test_the_error_check_runs_each_scene_as_its_replicas_each_in_its_own_chain():
+    quick = scale()
+    found = runs.error_check_scenes(quick)
+    block = CONFIG["scales"]["quick"]["error_check"]
+    assert len(found) == len(block["scenes"]) * block["replicas"]
+    assert {s.replica for s in found} == set(range(block["replicas"]))
+    assert all(s.N == quick.N and math.isinf(s.mu) for s in found)
+    # replica 0 of a scene the figures run is that very run
+    assert Scene(1.02, 0.652, 1e-3, INF, 256) in found
+    assert Scene(1.02, 0.652, 1e-3, INF, 256) in runs.all_scenes(quick, quick_phi_J)
+    # at 1e-3 replica k starts from replica k at the next higher rate
+    lower = Scene(1.02, 0.54, 1e-3, INF, 256, replica=5)
+    assert runs.chain_parent(quick, lower) == Scene(1.02, 0.54, 1e-2, INF, 256, replica=5)
+    assert runs.seed_of(quick, lower) == quick.seed + 5
+
+
+def test_a_scale_without_an_error_check_is_refused_in_one_line():
+    with pytest.raises(ValueError, match="scale paper has no error_check block"):
+        runs.error_check_scenes(scale("paper"))

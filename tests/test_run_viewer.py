@@ -189,3 +189,17 @@ def test_help_of_each_command(command, capsys):
     assert "--png" in text and "(required)" in text
     if command == ["run"]:
         assert "--series" in text and "default: p sigma v_over_w z" in text
+
+
+def test_the_analysis_recomputes_every_summary_value_with_a_gamma_method_error(ds):
+    """analysis.errors.run_estimates on a real run file: the same values the
+    engine wrote (the functions of analysis.observables), each with a finite
+    error and its flag (docs/errors.md)."""
+    from analysis.errors import run_estimates
+
+    found = run_estimates(ds)
+    assert set(found) == set(viewer.QUANTITIES)
+    for name, e in found.items():
+        assert e["value"] == pytest.approx(float(ds[name]), rel=1e-12), name
+        assert np.isfinite(e["error"]) and e["error"] >= 0, name
+        assert isinstance(e["reliable"], bool) and e["dof"] > 0, name
