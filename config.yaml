@@ -91,20 +91,19 @@ scales:
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
-    # The error check (`snakemake error_check`, docs/errors.md): 16 seeds of
+    # The error check (`snakemake error_check`, docs/errors.md): 12 seeds of
     # scenes dense (at phi_J) and dilute, spheres and spheroids, at two rates;
-    # the spread of the 16 means against each run's reported error. Replica 0
+    # the spread of the 12 means against each run's reported error. Replica 0
     # is the scale's own run; at 1e-3 each replica runs its own chain from
-    # 1e-2. About 40 CPU minutes.
+    # 1e-2. 144 runs, about 40 CPU minutes (most of it starting the runs).
     error_check:
-      replicas: 16
+      replicas: 12
       scenes:
         - {alpha: 1.0, phi: 0.648, gammadot: 1.0e-2}
         - {alpha: 1.0, phi: 0.648, gammadot: 1.0e-3}
         - {alpha: 1.02, phi: 0.652, gammadot: 1.0e-2}
         - {alpha: 1.02, phi: 0.652, gammadot: 1.0e-3}
         - {alpha: 1.0, phi: 0.54, gammadot: 1.0e-2}
-        - {alpha: 1.0, phi: 0.54, gammadot: 1.0e-3}
         - {alpha: 1.02, phi: 0.54, gammadot: 1.0e-2}
         - {alpha: 1.02, phi: 0.54, gammadot: 1.0e-3}
         - {alpha: 2.0, phi: 0.70, gammadot: 1.0e-2}

@@ -281,7 +281,8 @@ def _error_check(args):
     rows = spread.spread_table(args.runs)
     if not len(rows):
         raise ValueError("error-check: no scene has a run of the check's observables")
-    spread.write_table(rows, args.csv, args.nc, args.md, args.command)
+    spread.write_table(rows, args.csv, args.nc, args.md, args.command,
+                       spread.halves(args.runs))
     print(f"error check: {rows[['alpha', 'phi', 'gammadot', 'N']].drop_duplicates().shape[0]} "
           f"scenes, {len(rows)} rows; median ratio blocking "
           f"{rows['ratio_blocking'].median():.2f}, gamma {rows['ratio_gamma'].median():.2f}; "

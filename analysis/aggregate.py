@@ -124,7 +124,7 @@ def aggregate(paths):
     most = max(len(group) for group in groups)
     variables = {}
     for name in names:
-        estimates = [_ensemble(group, name) for group in groups]
+        estimates = [ensemble_of(group, name) for group in groups]
         variables[name] = xr.Variable(("run",), np.array([e[0] for e in estimates]),
                                       {k: v for k, v in meta[name].items()
                                        if k not in RUN_ERROR_ATTRIBUTES})
@@ -136,7 +136,7 @@ def aggregate(paths):
                           "run's by its error of the error, an ensemble's by its degrees of "
                           "freedom)"})
         variables[f"{name}_err_blocking"] = xr.Variable(
-            ("run",), np.array([_blocking_error(group, name) for group in groups]),
+            ("run",), np.array([blocking_error_of(group, name) for group in groups]),
             {"long_name": f"the engine's blocking error of {name} as the run file holds it "
                           "(timeseries/errors.py; of a scene with replicas: their ensemble "
                           "from these errors)"})
@@ -245,7 +245,7 @@ def reestimated(ds):
     return ds
 
 
-def _ensemble(group, name, suffix="_err"):
+def ensemble_of(group, name, suffix="_err"):
     """``(value, error, reliable)`` of summary ``name`` over a scene's
     replicas, from their errors ``name + suffix``. One run: its own error and
     flag. Replicas (analysis/replicas.py): the ensemble is reliable where
@@ -273,7 +273,7 @@ def _ensemble(group, name, suffix="_err"):
     return mean, error, int(reliable)
 
 
-def _blocking_error(group, name):
+def blocking_error_of(group, name):
     """The error of ``name`` from the engine's blocking errors alone (one
     run: its own; replicas: their ensemble with those errors)."""
     if len(group) == 1:

@@ -36,17 +36,18 @@ exponential decay ``exp(-t/tau_W)`` with ``tau_W = S / ln((2 tau_int(W) +
 **Two windows** (the conservative choice). Wolff's standard ``S = 1.5``
 cuts a small slow component off: on a fast plus a slow AR(1) (tau 1.5 and
 40 samples, the slow part 20 % of the variance, 4096 samples) it covers the
-true mean 57 % of the time instead of 68 %. A window twice as long (``S =
-3``) sees it (66 %), but in a series of 100 samples, a few correlation times
+true mean 59 % of the time instead of 68 %. A window twice as long (``S =
+3``) sees it, but in a series of 100 samples, a few correlation times
 long, it sums the noisy negative tail of ``rho`` and comes out smaller. The
 error reported is the larger of the two,
 
     err(F) = max over S in {1.5, 3} of err_S(F),                           (E4')
 
-whose coverage tests/test_errors.py measures (AR(1): 0.69, the slow
-component: 0.66; docs/errors.md has the table).
+which covers 0.68-0.70 of AR(1) series and 0.68 of the slow component
+(docs/errors.md has the table; tests/test_errors.py asserts it).
 
-With the bias of the estimated mean removed (Wolff eq. (49)),
+With the bias of the estimated mean removed to first order (Wolff's
+correction),
 
     C(W) = (Gamma(0) + 2 sum_{t=1}^{W} Gamma(t)) (1 + (2W + 1)/n),
     err(F) = sqrt(C(W) / n),   tau_int = C(W) / (2 Gamma(0)).               (E5)
@@ -59,17 +60,20 @@ With the bias of the estimated mean removed (Wolff eq. (49)),
 ``dof`` the degrees of freedom of a chi-square variable of the same
 relative spread (what the ensemble of replicas pools, analysis/replicas.py).
 
-**Reliable** means, for the window that gave the error: it was found (``g(W) < 0`` for some ``W <
-n / 2``) and the error is known to ``delta err / err <= RELATIVE_PRECISION``
-(0.25, the width of the band 0.8-1.25 that issue #29 asks the spread over the
+**Reliable** means, for the window that gave the error: it was found
+(``g(W) < 0`` for some ``W < n / 2``; else ``W = n / 2`` is used) and the
+error is known to ``delta err / err <= RELATIVE_PRECISION`` (0.25, about the
+half-width of the band 0.8-1.25 that issue #29 asks the spread over the
 error to fall in). A slow component the series is too short to resolve
 cannot be seen by any single-run estimator; (E6) flags the runs too short for
 the correlation they do show. Where replicas exist, their spread decides
 (analysis/replicas.py).
 
 Tests: tests/test_errors.py (coverage on AR(1) series and on a fast plus a
-slow AR(1) with a 30 times longer correlation time; the old blocking error
-on the same series; the derived quantities against the engine's jackknife).
+slow AR(1) with a 26 times longer correlation time; Wolff's window alone and
+the engine's blocking error on the same kinds of series; short series
+flagged; the error of a ratio); tests/test_run_viewer.py (every summary
+value of a real run file recomputed).
 """
 import math
 

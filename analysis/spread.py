@@ -18,6 +18,15 @@ the median of the ``s_k`` neglected) is
 (timeseries/errors.py), and ``gamma``, the Gamma-method error recomputed from
 the run's stored series (analysis/errors.py). ``reliable`` counts the
 replicas whose Gamma-method error is flagged reliable.
+
+The ensemble error of replicas (analysis/replicas.py) is checked on the
+same runs by splitting each scene's replicas into two halves (even and odd
+replica indices) and comparing the halves' ensemble means,
+
+    z = (x_even - x_odd) / sqrt(err_even^2 + err_odd^2),                      (R3)
+
+``|z| <= 1`` in 68 % and ``|z| <= 2`` in 95 % of the rows for honest
+errors (``halves``).
 """
 import math
 
@@ -89,14 +98,50 @@ def spread_table(paths):
     return pd.DataFrame(rows)
 
 
+def halves(paths):
+    """``{"gamma": zs, "blocking": zs}``: eq. (R3) for every scene with at
+    least 4 replicas and observable, with the ensemble of the recomputed
+    errors and of the engine's (``analysis.aggregate``)."""
+    runs = [(aggregation.reestimated(aggregation.open_dataset(p, "error-check: run file")),
+             str(p)) for p in dict.fromkeys(str(p) for p in paths)]
+    found = {"gamma": [], "blocking": []}
+    for group in aggregation.replica_groups(runs):
+        if len(group) < 4:
+            continue
+        parts = [group[0::2], group[1::2]]
+        for name in OBSERVABLES:
+            if not all(name in ds and np.isfinite(float(ds[name].values)) for ds, _ in group):
+                continue
+            gamma = [aggregation.ensemble_of(part, name) for part in parts]
+            blocking = [(gamma[k][0], aggregation.blocking_error_of(part, name))
+                        for k, part in enumerate(parts)]
+            for how, pair in (("gamma", gamma), ("blocking", blocking)):
+                found[how].append((pair[0][0] - pair[1][0]) / math.hypot(pair[0][1],
+                                                                         pair[1][1]))
+    return {how: np.array(z) for how, z in found.items()}
+
+
+def halves_text(zs):
+    """One line per estimator of ``halves``."""
+    lines = []
+    for how, z in zs.items():
+        if not len(z):
+            continue
+        z = np.abs(z)
+        lines.append(f"- {how}: {len(z)} rows, |z| <= 1 in {np.mean(z <= 1):.2f}, |z| <= 2 in "
+                     f"{np.mean(z <= 2):.2f} (honest errors: 0.68, 0.95)")
+    return lines
+
+
 def _flag(value, error):
     """``*`` where the ratio is outside BAND by more than its error."""
     low, high = BAND
     return "*" if (value + error < low or value - error > high) else ""
 
 
-def spread_markdown(rows, command=""):
-    """The table of ``spread_table`` as markdown."""
+def spread_markdown(rows, command="", split=None):
+    """The table of ``spread_table`` as markdown, with the lines of
+    ``halves_text(split)`` where given."""
     lines = ["# Spread of seeds against reported errors", "",
              "Per scene, K independent replicas; ratio = std of the K means over the median "
              "reported error (docs/errors.md, eq. (R1)), with its error 1/sqrt(2(K-1)). "
@@ -117,13 +162,17 @@ def spread_markdown(rows, command=""):
         lines += ["", "Median ratio over all rows: blocking "
                   f"{np.median(rows['ratio_blocking']):.2f}, gamma "
                   f"{np.median(rows['ratio_gamma']):.2f}."]
+    if split:
+        lines += ["", "Ensemble errors, each scene's replicas split into two halves (eq. (R3) "
+                  "of analysis/spread.py):", ""] + halves_text(split)
     if command:
         lines += ["", f"Made by: `{command}`"]
     return "\n".join(lines) + "\n"
 
 
-def write_table(rows, csv, nc, md, command=""):
-    """The table as CSV, netCDF (along ``row``) and markdown."""
+def write_table(rows, csv, nc, md, command="", split=None):
+    """The table as CSV, netCDF (along ``row``) and markdown (with the
+    halves' lines of ``split``)."""
     import xarray as xr
 
     rows.to_csv(csv, index=False)
@@ -132,4 +181,4 @@ def write_table(rows, csv, nc, md, command=""):
     ds.attrs["title"] = "shearjam: spread of seeds against reported errors (docs/errors.md)"
     aggregation.write(ds, nc, command)
     with open(md, "w") as handle:
-        handle.write(spread_markdown(rows, command))
+        handle.write(spread_markdown(rows, command, split))

@@ -77,8 +77,9 @@ def is_run(ds):
 def read(path):
     """The run file at ``path`` as a loaded ``xarray.Dataset``; raises
     ``RunViewError`` (one line) for a missing or unreadable file or a file
-    that is not a run."""
-    from analysis.aggregate import SOURCE_FILE, AggregationError, open_dataset
+    that is not a run. The errors are those the analysis uses, recomputed
+    from the series (``analysis.aggregate.reestimated``, docs/errors.md)."""
+    from analysis.aggregate import SOURCE_FILE, AggregationError, open_dataset, reestimated
 
     try:
         ds = open_dataset(path, what="run file")
@@ -89,7 +90,7 @@ def read(path):
                 if SOURCE_FILE in ds.data_vars else "")
         raise RunViewError(f"{path} is not a run file of python -m engine run: no time "
                            f"series along strain{hint}")
-    return ds
+    return reestimated(ds)
 
 
 def sample_values(ds, name):
