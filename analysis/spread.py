@@ -27,6 +27,16 @@ replica indices) and comparing the halves' ensemble means,
 
 ``|z| <= 1`` in 68 % and ``|z| <= 2`` in 95 % of the rows for honest
 errors (``halves``).
+
+A trend that every seed shares (a warm-up too short for an observable)
+inflates each run's error without spreading the means, so it pulls the
+ratio below 1; the table shows it as ``drift``, the mean over the replicas
+of ``d_k = F(second half of run k) - F(first half)`` over its standard
+error,
+
+    drift = mean_k d_k / (std_k d_k / sqrt(K)),                               (R4)
+
+beyond about 3 a trend, not noise.
 """
 import math
 
@@ -34,6 +44,7 @@ import numpy as np
 
 from . import aggregate as aggregation
 from .errors import run_estimates
+from .observables import QUANTITIES, scene_of
 
 #: The observables of the check (issue #29's six): name -> label.
 OBSERVABLES = {"p": "p", "v_over_w": "v/w", "W": "W", "wz_over_gammadot": "-wz/gammadot",
@@ -60,13 +71,35 @@ def ratio(values, errors):
     return value, value / math.sqrt(2.0 * (K - 1))
 
 
+def half_difference(ds, name):
+    """``F(second half) - F(first half)`` of the production of one run
+    (``F`` the function of ``analysis.observables.QUANTITIES``)."""
+    needs, function = QUANTITIES[name]
+    g, n = scene_of(ds)
+    series = {k: np.asarray(ds[f"{k}_series"].values, dtype=float) for k in needs}
+    half = next(iter(series.values())).shape[0] // 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        first = function({k: v[:half].mean(axis=0) for k, v in series.items()}, g, n)
+        second = function({k: v[half:].mean(axis=0) for k, v in series.items()}, g, n)
+    return float(second - first)
+
+
+def drift(differences):
+    """Eq. (R4) of the half differences of K replicas (NaN below 3)."""
+    d = np.asarray(differences, dtype=float)
+    d = d[np.isfinite(d)]
+    if d.shape[0] < 3 or np.std(d, ddof=1) == 0:
+        return math.nan
+    return float(d.mean() / (np.std(d, ddof=1) / math.sqrt(d.shape[0])))
+
+
 def spread_table(paths):
     """Rows, one per scene and observable, of the spread of the scene's
     replicas against their errors: ``alpha, phi, gammadot, N, observable, K,
     mean, spread, blocking_err, gamma_err`` (medians over the replicas),
     ``ratio_blocking, ratio_blocking_err, ratio_gamma, ratio_gamma_err``,
-    ``reliable`` (replicas with a reliable Gamma-method error) and
-    ``tau_int`` (median, in samples). Scenes with fewer than 3 replicas are
+    ``reliable`` (replicas with a reliable Gamma-method error),
+    ``tau_int`` (median, in samples) and ``drift`` (eq. (R4)). Scenes with fewer than 3 replicas are
     refused (ValueError, one line)."""
     import pandas as pd
 
@@ -94,6 +127,7 @@ def spread_table(paths):
                 row[f"ratio_{how}"], row[f"ratio_{how}_err"] = ratio(values, errors[how])
             row["reliable"] = int(sum(e[name]["reliable"] for e in estimates))
             row["tau_int"] = float(np.median([e[name]["tau_int"] for e in estimates]))
+            row["drift"] = drift([half_difference(ds, name) for ds, _ in group])
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -148,16 +182,17 @@ def spread_markdown(rows, command="", split=None):
              "blocking: the engine's error in the run file; gamma: the Gamma-method error "
              "recomputed from the stored series. reliable: replicas whose gamma error is "
              f"flagged reliable. * marks a ratio outside {BAND[0]}-{BAND[1]} by more than its "
-             "error.", "",
+             "error. drift: the mean change from the first to the second half of the runs "
+             "over its standard error (eq. (R4)).", "",
              "| alpha | phi | gammadot | N | observable | K | ratio blocking | ratio gamma | "
-             "reliable | tau_int |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "reliable | tau_int | drift |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows.itertuples():
         lines.append(
             f"| {r.alpha:g} | {r.phi:g} | {r.gammadot:g} | {r.N} | {r.observable} | {r.K} | "
             f"{r.ratio_blocking:.2f} ± {r.ratio_blocking_err:.2f}"
             f"{_flag(r.ratio_blocking, r.ratio_blocking_err)} | "
             f"{r.ratio_gamma:.2f} ± {r.ratio_gamma_err:.2f}{_flag(r.ratio_gamma, r.ratio_gamma_err)}"
-            f" | {r.reliable}/{r.K} | {r.tau_int:.1f} |")
+            f" | {r.reliable}/{r.K} | {r.tau_int:.1f} | {r.drift:+.1f} |")
     if len(rows):
         lines += ["", "Median ratio over all rows: blocking "
                   f"{np.median(rows['ratio_blocking']):.2f}, gamma "
