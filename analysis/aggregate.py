@@ -248,9 +248,11 @@ def reestimated(ds):
 def ensemble_of(group, name, suffix="_err"):
     """``(value, error, reliable)`` of summary ``name`` over a scene's
     replicas, from their errors ``name + suffix``. One run: its own error and
-    flag. Replicas (analysis/replicas.py): the ensemble is reliable where
-    its degrees of freedom (``K - 1`` from the spread, plus the replicas' own
-    where all of those are reliable and pooled) make the relative error of
+    flag. Replicas (analysis/replicas.py): own errors are pooled with the
+    spread only where every one of them is reliable (an unreliable own error
+    is not trusted: the spread alone gives the error, with Student's t); the
+    ensemble is reliable where its degrees of freedom (``K - 1`` from the
+    spread, plus the replicas' own where pooled) make the relative error of
     the error ``1 / sqrt(2 dof)`` at most ``errors.RELATIVE_PRECISION``."""
     from .errors import RELATIVE_PRECISION
 
@@ -260,14 +262,16 @@ def ensemble_of(group, name, suffix="_err"):
     if len(group) == 1:
         ds = group[0][0]
         return _scalar(ds, name), _scalar(ds, f"{name}{suffix}"), int(attr(ds, "error_reliable", 0))
-    # The own errors' degrees of freedom plus one: the "blocks" of replicas.ensemble.
-    blocks = [float(attr(ds, "error_dof", 0.0)) + 1.0 for ds, _ in group]
+    # The own errors' degrees of freedom plus one: the "blocks" of
+    # replicas.ensemble; none (the spread alone) where any is unreliable.
+    trusted = all(int(attr(ds, "error_reliable", 0)) for ds, _ in group)
+    blocks = [float(attr(ds, "error_dof", 0.0)) + 1.0 if trusted else 0.0 for ds, _ in group]
     mean, error, how = replicas.ensemble([_scalar(ds, name) for ds, _ in group],
                                          [_scalar(ds, f"{name}{suffix}") for ds, _ in group],
                                          blocks)
     values = [_scalar(ds, name) for ds, _ in group]
     dof = sum(np.isfinite(values)) - 1
-    if how == "pooled" and all(int(attr(ds, "error_reliable", 0)) for ds, _ in group):
+    if how == "pooled":
         dof += sum(b - 1 for b in blocks)
     reliable = dof > 0 and 1.0 / np.sqrt(2.0 * dof) <= RELATIVE_PRECISION
     return mean, error, int(reliable)
