@@ -60,15 +60,16 @@ def test_the_standard_window_alone_misses_the_slow_component():
     assert covered < ONE_SIGMA - BAND, covered
 
 
-def test_the_engine_blocking_error_misses_it_on_shorter_series():
-    """The engine's blocking error (timeseries/errors.py) on the slow
-    component over 1024 samples: well below 68 %, and below the Gamma
-    method's on the same series."""
-    x, _ = two_scales(TRIALS, 1024, FAST, SLOW, SLOW_SHARE, np.random.default_rng(13))
+def test_on_short_series_the_gamma_method_comes_closer_than_the_engine_s_blocking():
+    """100 samples with tau_int 9.5 (a quick-scale run near phi_J): the
+    engine's blocking error (timeseries/errors.py, at most 12 blocks of 8)
+    covers well under half the time, the Gamma method clearly more (both
+    short of 68 %: such runs are flagged, next test)."""
+    x, _ = ar1_batch(TRIALS, 100, 0.9, np.random.default_rng(13))
     old = np.mean([abs(row.mean()) <= blocking.mean_error(row)[1] for row in x])
     new, _ = coverage(x)
-    assert old < ONE_SIGMA - BAND, old
-    assert new > old
+    assert old < 0.5, old
+    assert new > old + 0.08, (new, old)
 
 
 def test_short_correlated_series_are_flagged_unreliable():
