@@ -1,8 +1,12 @@
 """Contact geometry of two particles: the Perram–Wertheim scale factor.
 
 Every function here works on one pair, given its separation ``r = r_j - r_i``
-(already the Lees–Edwards minimum image) and the particles' shapes. They return
-plain tuples of floats so that numba keeps everything in registers.
+(already the Lees–Edwards minimum image) and the particles' shapes. Vectors
+travel as 3-tuples of floats (``r``, the unit axes ``u_i``, ``u_j``), a
+spheroid's shape as the tuple ``(a, b)`` of its semi-axes; the functions
+return plain tuples of floats. numba keeps all of it in registers: the tuples
+cost no speed and change no operation (the same products meet the same
+additions, so ``engine.fusion`` fuses them as before: the same bits).
 
 Spheroid ``i`` has semi-axes ``a_i`` (along the unit symmetry axis ``u_i``) and
 ``b_i`` (twice, perpendicular to it). Its shape matrix in inverse form is
@@ -43,8 +47,9 @@ CURVATURE_REUSE_STEP = 1e-3
 
 
 @kernel(inline="always")
-def sphere_contact(rx, ry, rz, radius_i, radius_j):
-    """Closed form for two spheres of radii ``R_i``, ``R_j``.
+def sphere_contact(r, radius_i, radius_j):
+    """Closed form for two spheres of radii ``R_i``, ``R_j`` at separation
+    ``r`` (a 3-tuple).
 
     ``delta = |r| / (R_i + R_j)``, ``grad_r delta = r / (|r| (R_i + R_j))`` and
     the contact point divides ``r`` in the ratio ``R_i : R_j``.
@@ -53,6 +58,7 @@ def sphere_contact(rx, ry, rz, radius_i, radius_j):
     ``arm`` is the contact point relative to the centre of ``i``. Coincident
     centres give ``delta = 0`` and a zero gradient (finite, no NaN).
     """
+    rx, ry, rz = r
     inv_sigma = 1.0 / (radius_i + radius_j)
     dist = np.sqrt(rx * rx + ry * ry + rz * rz)
     delta = dist * inv_sigma
@@ -65,10 +71,10 @@ def sphere_contact(rx, ry, rz, radius_i, radius_j):
 
 
 @kernel(inline="always")
-def separated_along_centre_line(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
-                                semi_major_i, semi_minor_i, semi_major_j, semi_minor_j):
+def separated_along_centre_line(r, u_i, u_j, shape_i, shape_j):
     """Whether the plane normal to the centre line ``r`` separates the two
-    spheroids (then ``delta >= 1``), without a solve.
+    spheroids (then ``delta >= 1``), without a solve. ``r``, ``u_i``,
+    ``u_j`` are 3-tuples, ``shape_k = (a_k, b_k)`` the semi-axes.
 
     The extent of spheroid ``k`` along a unit vector ``n`` is its support
     function ``h_k(n) = sqrt(n . A_k^-1 n) = sqrt(b_k^2 + e_k (u_k . n)^2)``
@@ -88,6 +94,11 @@ def separated_along_centre_line(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
     Tests: ``tests/test_contact.py`` (never true for an overlapping pair, exact
     in those limits).
     """
+    rx, ry, rz = r
+    uix, uiy, uiz = u_i
+    ujx, ujy, ujz = u_j
+    semi_major_i, semi_minor_i = shape_i
+    semi_major_j, semi_minor_j = shape_j
     r2 = rx * rx + ry * ry + rz * rz
     on_i = uix * rx + uiy * ry + uiz * rz
     on_j = ujx * rx + ujy * ry + ujz * rz
@@ -101,14 +112,19 @@ def separated_along_centre_line(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
 
 
 @kernel(inline="always")
-def _solve_shape_system(vx, vy, vz, uix, uiy, uiz, ujx, ujy, ujz,
-                        iso, aniso_i, aniso_j, cos_ij):
-    """Solve ``G y = v`` for ``G = iso I + aniso_i u_i u_i^T + aniso_j u_j u_j^T``.
+def _solve_shape_system(v, u_i, u_j, g, cos_ij):
+    """Solve ``G y = v`` for ``G = iso I + aniso_i u_i u_i^T + aniso_j u_j u_j^T``,
+    ``g = (iso, aniso_i, aniso_j)``, ``cos_ij = u_i . u_j``; returns ``y``
+    (a 3-tuple).
 
     Woodbury with ``U = [u_i u_j]``, ``D = diag(aniso_i, aniso_j)``:
     ``G^-1 = (I - U (iso I + D U^T U)^-1 D U^T) / iso``; only a 2x2 system is
     solved, and it stays regular when ``D`` is singular (at ``lam = 0`` or 1).
     """
+    vx, vy, vz = v
+    uix, uiy, uiz = u_i
+    ujx, ujy, ujz = u_j
+    iso, aniso_i, aniso_j = g
     vi = uix * vx + uiy * vy + uiz * vz
     vj = ujx * vx + ujy * vy + ujz * vz
     m11 = iso + aniso_i
@@ -131,28 +147,38 @@ def _solve_shape_system(vx, vy, vz, uix, uiy, uiz, ujx, ujy, ujz,
 
 
 @kernel(inline="always")
-def _contact_function_value(lam, rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
-                            bi2, bj2, ei, ej, cos_ij):
-    """``F(lam)`` and ``x = G(lam)^-1 r`` (one 2x2 solve).
+def _contact_function_value(lam, r, pair):
+    """``F(lam)`` and ``x = G(lam)^-1 r`` (one 2x2 solve); ``pair`` is the
+    tuple ``(u_i, u_j, b_i^2, b_j^2, e_i, e_j, u_i . u_j)`` of
+    ``spheroid_contact`` (``e_k = a_k^2 - b_k^2``).
 
-    Returns ``(f, h, x_x, x_y, x_z, iso, aniso_i, aniso_j)`` with
-    ``h = r . x``; the last three describe ``G(lam)`` for a further solve."""
+    With ``iso = (1 - lam) b_i^2 + lam b_j^2``, ``aniso_i = (1 - lam) e_i``,
+    ``aniso_j = lam e_j``: ``G(lam) = iso I + aniso_i u_i u_i^T + aniso_j
+    u_j u_j^T``. Returns ``(f, h, x, g)`` with ``h = r . x`` and ``g = (iso,
+    aniso_i, aniso_j)``, which describes ``G(lam)`` for a further solve."""
+    u_i, u_j, bi2, bj2, ei, ej, cos_ij = pair
+    rx, ry, rz = r
     iso = (1.0 - lam) * bi2 + lam * bj2
     aniso_i = (1.0 - lam) * ei
     aniso_j = lam * ej
-    xx, xy, xz = _solve_shape_system(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
-                                     iso, aniso_i, aniso_j, cos_ij)
+    g = (iso, aniso_i, aniso_j)
+    xx, xy, xz = _solve_shape_system(r, u_i, u_j, g, cos_ij)
     h = rx * xx + ry * xy + rz * xz
-    return lam * (1.0 - lam) * h, h, xx, xy, xz, iso, aniso_i, aniso_j
+    return lam * (1.0 - lam) * h, h, (xx, xy, xz), g
 
 
 @kernel(inline="always")
-def _contact_function_slope(lam, h, xx, xy, xz, uix, uiy, uiz, ujx, ujy, ujz,
-                            bi2, bj2, ei, ej):
-    """``F'(lam)`` from ``x`` (no solve), and ``s = G' x`` for ``F''``.
+def _contact_function_slope(lam, h, x, pair):
+    """``F'(lam)`` from ``x`` (no solve), and ``s = G' x`` for ``F''``
+    (``pair`` as in ``_contact_function_value``).
 
     With ``h = r . G^-1 r`` and ``G' = A_j^-1 - A_i^-1``: ``h' = -x . G' x``
-    and ``F' = (1 - 2 lam) h + lam (1 - lam) h'``."""
+    and ``F' = (1 - 2 lam) h + lam (1 - lam) h'``. Returns ``(F', h', s,
+    u_i . x)``."""
+    u_i, u_j, bi2, bj2, ei, ej, _ = pair
+    xx, xy, xz = x
+    uix, uiy, uiz = u_i
+    ujx, ujy, ujz = u_j
     x_on_ui = uix * xx + uiy * xy + uiz * xz
     x_on_uj = ujx * xx + ujy * xy + ujz * xz
     dbb = bj2 - bi2
@@ -161,25 +187,27 @@ def _contact_function_slope(lam, h, xx, xy, xz, uix, uiy, uiz, ujx, ujy, ujz,
     sz = dbb * xz + ej * x_on_uj * ujz - ei * x_on_ui * uiz
     dh = -(xx * sx + xy * sy + xz * sz)
     df = (1.0 - 2.0 * lam) * h + lam * (1.0 - lam) * dh
-    return df, dh, sx, sy, sz, x_on_ui
+    return df, dh, (sx, sy, sz), x_on_ui
 
 
 @kernel(inline="always")
-def _contact_function_curvature(lam, h, dh, sx, sy, sz, uix, uiy, uiz, ujx, ujy, ujz,
-                                iso, aniso_i, aniso_j, cos_ij):
+def _contact_function_curvature(lam, h, dh, s, pair, g):
     """``F''(lam)`` (a second solve): ``h'' = 2 s . G^-1 s`` with ``s = G' x``
-    (``G'' = 0``), so ``F'' = -2 h + 2 (1 - 2 lam) h' + lam (1 - lam) h''``."""
-    zx, zy, zz = _solve_shape_system(sx, sy, sz, uix, uiy, uiz, ujx, ujy, ujz,
-                                     iso, aniso_i, aniso_j, cos_ij)
+    (``G'' = 0``), so ``F'' = -2 h + 2 (1 - 2 lam) h' + lam (1 - lam) h''``
+    (``pair`` as in ``_contact_function_value``, ``g`` its ``G(lam)``)."""
+    u_i, u_j, _, _, _, _, cos_ij = pair
+    sx, sy, sz = s
+    zx, zy, zz = _solve_shape_system(s, u_i, u_j, g, cos_ij)
     d2h = 2.0 * (sx * zx + sy * zy + sz * zz)
     return -2.0 * h + 2.0 * (1.0 - 2.0 * lam) * dh + lam * (1.0 - lam) * d2h
 
 
 @kernel(inline="always")
-def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
-                     semi_major_i, semi_minor_i, semi_major_j, semi_minor_j,
-                     lam_start, tolerance, reject_at=np.inf):
-    """Perram–Wertheim contact of two spheroids by safeguarded Newton on ``F'``.
+def spheroid_contact(r, u_i, u_j, shape_i, shape_j, lam_start, tolerance,
+                     reject_at=np.inf):
+    """Perram–Wertheim contact of two spheroids by safeguarded Newton on ``F'``:
+    separation ``r`` and unit axes ``u_i``, ``u_j`` (3-tuples), semi-axes
+    ``shape_k = (a_k, b_k)``.
 
     ``F'(0) = h(0) > 0`` and ``F'(1) = -h(1) < 0``, so ``[0, 1]`` brackets the
     root; the bracket shrinks with the sign of ``F'`` at every iterate. A
@@ -215,11 +243,17 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
     Tests: ``tests/test_contact.py`` (against a 40-digit reference, early
     exit only for non-overlapping pairs, iteration counts).
     """
+    rx, ry, rz = r
+    uix, uiy, uiz = u_i
+    ujx, ujy, ujz = u_j
+    semi_major_i, semi_minor_i = shape_i
+    semi_major_j, semi_minor_j = shape_j
     bi2 = semi_minor_i * semi_minor_i
     bj2 = semi_minor_j * semi_minor_j
     ei = semi_major_i * semi_major_i - bi2
     ej = semi_major_j * semi_major_j - bj2
     cos_ij = uix * ujx + uiy * ujy + uiz * ujz
+    pair = (u_i, u_j, bi2, bj2, ei, ej, cos_ij)
     if rx * rx + ry * ry + rz * rz == 0.0:
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lam_start, 0)
 
@@ -230,21 +264,17 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
     curvature = 0.0  # F'' of the previous iterate; 0 until one is known
     while True:
         iterations += 1
-        f, h, xx, xy, xz, iso, aniso_i, aniso_j = _contact_function_value(
-            lam, rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz, bi2, bj2, ei, ej, cos_ij)
+        f, h, x, g = _contact_function_value(lam, r, pair)
         if f >= reject_at:
             return (np.sqrt(f), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lam_start, iterations)
-        df, dh, sx, sy, sz, x_on_ui = _contact_function_slope(
-            lam, h, xx, xy, xz, uix, uiy, uiz, ujx, ujy, ujz, bi2, bj2, ei, ej)
+        df, dh, s, x_on_ui = _contact_function_slope(lam, h, x, pair)
         if df > 0.0:
             lo = lam
         else:
             hi = lam
         if curvature < 0.0 and abs(df) <= tolerance * -curvature:
             break
-        curvature = _contact_function_curvature(lam, h, dh, sx, sy, sz, uix, uiy, uiz,
-                                                ujx, ujy, ujz, iso, aniso_i, aniso_j,
-                                                cos_ij)
+        curvature = _contact_function_curvature(lam, h, dh, s, pair, g)
         if curvature < 0.0:
             step = -df / curvature
         else:
@@ -260,6 +290,7 @@ def spheroid_contact(rx, ry, rz, uix, uiy, uiz, ujx, ujy, ujz,
             curvature = 0.0
         lam = trial
 
+    xx, xy, xz = x
     delta = np.sqrt(max(f, 0.0))
     w = lam * (1.0 - lam)
     if delta > 0.0:

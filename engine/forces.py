@@ -55,8 +55,9 @@ def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_le
     near = rx * rx + ry * ry + rz * rz < reach * reach
     if spheroid:
         near = near & (not separated_along_centre_line(
-            rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
-            axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j]))
+            (rx, ry, rz), (axis[i, 0], axis[i, 1], axis[i, 2]),
+            (axis[j, 0], axis[j, 1], axis[j, 2]), (semi_major[i], semi_minor[i]),
+            (semi_major[j], semi_minor[j])))
     return rx, ry, rz, image_y, near
 
 
@@ -83,12 +84,12 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
     j = partner[k]
     if spheroid:
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
-            rx, ry, rz, axis[i, 0], axis[i, 1], axis[i, 2], axis[j, 0], axis[j, 1],
-            axis[j, 2], semi_major[i], semi_minor[i], semi_major[j], semi_minor[j],
-            pair_lam[k], params.tolerance, 1.0)
+            (rx, ry, rz), (axis[i, 0], axis[i, 1], axis[i, 2]),
+            (axis[j, 0], axis[j, 1], axis[j, 2]), (semi_major[i], semi_minor[i]),
+            (semi_major[j], semi_minor[j]), pair_lam[k], params.tolerance, 1.0)
         pair_lam[k] = lam
         return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, iterations)
-    delta, gx, gy, gz, ax, ay, az = sphere_contact(rx, ry, rz, semi_major[i],
+    delta, gx, gy, gz, ax, ay, az = sphere_contact((rx, ry, rz), semi_major[i],
                                                    semi_major[j])
     return (delta, gx, gy, gz, ax, ay, az, rx, ry, rz, image_y, 0)
 

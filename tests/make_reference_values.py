@@ -151,8 +151,8 @@ def _pairs_state(scene, rng):
         if scene.is_sphere:
             unit = 1.0 / (a[i] + a[j])
         else:
-            unit = spheroid_contact(*direction, *ui, *uj, a[i], b[i], a[j], b[j],
-                                    0.5, 1e-14)[0]
+            unit = spheroid_contact(tuple(direction), tuple(ui), tuple(uj), (a[i], b[i]),
+                                    (a[j], b[j]), 0.5, 1e-14)[0]
         r = direction * targets[p] / unit
         centre = np.array(slot) * length
         pos[i] = centre - 0.5 * r
@@ -301,10 +301,11 @@ def margins(case):
         r[0] -= length * math.floor(r[0] / length + 0.5)
         r[2] -= length * math.floor(r[2] / length + 0.5)
         if scene.is_sphere:
-            g = sphere_contact(*r, p.semi_major[i], p.semi_major[j])
+            g = sphere_contact(tuple(r), p.semi_major[i], p.semi_major[j])
         else:
-            g = spheroid_contact(*r, *axis[i], *axis[j], p.semi_major[i], p.semi_minor[i],
-                                 p.semi_major[j], p.semi_minor[j], 0.5, 1e-14)
+            g = spheroid_contact(tuple(r), tuple(axis[i]), tuple(axis[j]),
+                                 (p.semi_major[i], p.semi_minor[i]),
+                                 (p.semi_major[j], p.semi_minor[j]), 0.5, 1e-14)
         delta, grad, arm = g[0], np.array(g[1:4]), np.array(g[4:7])
         edge = min(edge, abs(1.0 - delta))
         if delta < 1.0 and scene.capped:

@@ -193,8 +193,9 @@ def special_pairs(rng):
 
 def solve(pair, lam_start=0.5, tolerance=TOLERANCE):
     """The engine's ``spheroid_contact`` on a pair dictionary."""
-    return spheroid_contact(*pair["r"], *pair["ui"], *pair["uj"], pair["ai"], pair["bi"],
-                            pair["aj"], pair["bj"], lam_start, tolerance)
+    return spheroid_contact(tuple(pair["r"]), tuple(pair["ui"]), tuple(pair["uj"]),
+                            (pair["ai"], pair["bi"]), (pair["aj"], pair["bj"]), lam_start,
+                            tolerance)
 
 
 def swapped(pair):
@@ -371,9 +372,10 @@ def test_sphere_limit(d_i, d_j):
         aj, bj = spheroid_shape(alpha, d_j)
         for _ in range(40):
             r = random_unit(rng) * rng.uniform(*DELTA_RANGE) * (R_i + R_j)
-            sphere = np.array(sphere_contact(*r, R_i, R_j))
-            out = spheroid_contact(*r, *random_unit(rng), *random_unit(rng), ai, bi, aj, bj,
-                                   0.5, TOLERANCE)
+            sphere = np.array(sphere_contact(tuple(r), R_i, R_j))
+            out = spheroid_contact(tuple(r), tuple(random_unit(rng)),
+                                   tuple(random_unit(rng)), (ai, bi), (aj, bj), 0.5,
+                                   TOLERANCE)
             assert abs(out[0] - sphere[0]) <= rtol * sphere[0]
             assert np.allclose(out[1:4], sphere[1:4], rtol=0,
                                atol=rtol * np.linalg.norm(sphere[1:4]))
@@ -390,7 +392,7 @@ def test_sphere_closed_form():
     for _ in range(50):
         R_i, R_j = rng.choice([0.5, 0.7], size=2)
         r = random_unit(rng) * rng.uniform(0.1, 2.0)
-        out = np.array(sphere_contact(*r, R_i, R_j))
+        out = np.array(sphere_contact(tuple(r), R_i, R_j))
         dist = np.linalg.norm(r)
         assert out[0] == pytest.approx(dist / (R_i + R_j), rel=1e-15)
         assert np.allclose(out[1:4], r / (dist * (R_i + R_j)), rtol=1e-15, atol=0)
@@ -471,8 +473,8 @@ def test_early_exit_only_for_pairs_that_do_not_overlap(pairs):
     for pair in pairs:
         exact = np.array(solve(pair))
         screened = np.array(spheroid_contact(
-            *pair["r"], *pair["ui"], *pair["uj"], pair["ai"], pair["bi"], pair["aj"],
-            pair["bj"], 0.5, TOLERANCE, 1.0))
+            tuple(pair["r"]), tuple(pair["ui"]), tuple(pair["uj"]), (pair["ai"], pair["bi"]),
+            (pair["aj"], pair["bj"]), 0.5, TOLERANCE, 1.0))
         if pair["delta_ref"] < 1.0:
             assert screened[0] < 1.0
             assert np.allclose(screened[:8], exact[:8], rtol=1e-9, atol=1e-12)
@@ -483,8 +485,9 @@ def test_early_exit_only_for_pairs_that_do_not_overlap(pairs):
 
 
 def centre_line_separates(pair):
-    return separated_along_centre_line(*pair["r"], *pair["ui"], *pair["uj"], pair["ai"],
-                                       pair["bi"], pair["aj"], pair["bj"])
+    return separated_along_centre_line(tuple(pair["r"]), tuple(pair["ui"]),
+                                       tuple(pair["uj"]), (pair["ai"], pair["bi"]),
+                                       (pair["aj"], pair["bj"]))
 
 
 def test_centre_line_plane_never_separates_an_overlapping_pair(pairs):

@@ -89,9 +89,10 @@ def rotate(u, axis, angle):
 def geometry(r, ui, uj, ai, bi, aj, bj, spheroid, tolerance=TIGHT):
     """``(delta, grad, arm, lam)`` of a pair from the contact functions."""
     if spheroid:
-        out = spheroid_contact(*r, *ui, *uj, ai, bi, aj, bj, 0.5, tolerance)
+        out = spheroid_contact(tuple(r), tuple(ui), tuple(uj), (ai, bi), (aj, bj), 0.5,
+                               tolerance)
         return out[0], np.array(out[1:4]), np.array(out[4:7]), out[7]
-    out = sphere_contact(*r, ai, aj)
+    out = sphere_contact(tuple(r), ai, aj)
     return out[0], np.array(out[1:4]), np.array(out[4:7]), None
 
 
@@ -518,8 +519,9 @@ def test_screen_keeps_every_pair_in_contact():
     for k, (i, j) in enumerate(zip(first[:rows_end], partner[:rows_end])):
         r = system.pos[j] - system.pos[i]
         r -= system.box_length * np.round(r / system.box_length)  # offset is 0 here
-        delta = spheroid_contact(*r, *axis[i], *axis[j], p.semi_major[i], p.semi_minor[i],
-                                 p.semi_major[j], p.semi_minor[j], 0.5, 1e-10)[0]
+        delta = spheroid_contact(tuple(r), tuple(axis[i]), tuple(axis[j]),
+                                 (p.semi_major[i], p.semi_minor[i]),
+                                 (p.semi_major[j], p.semi_minor[j]), 0.5, 1e-10)[0]
         own = j < end
         if own and delta < 1.0:
             in_contact.append(k)

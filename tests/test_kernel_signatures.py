@@ -7,8 +7,8 @@ function of ``engine/*.py`` decorated with ``kernel``, ``njit`` or ``jit``
 (bare or called with options) may take at most ``MAX_DATA_ARGUMENTS``
 besides the scene's literal flags (``FLAGS``), and ``MAX_ARGUMENTS`` in all,
 except the scalar contact geometry of ``engine/contact.py`` listed in
-``SCALAR_GEOMETRY`` and the two per-pair helpers of ``PER_PAIR_HELPERS``,
-each with a bound of its own so that none can grow.
+``SCALAR_GEOMETRY`` (vectors as tuples) and the two per-pair helpers of
+``PER_PAIR_HELPERS``, each with a bound of its own so that none can grow.
 """
 import ast
 from pathlib import Path
@@ -28,13 +28,14 @@ MAX_DATA_ARGUMENTS = 8
 MAX_ARGUMENTS = 11
 
 #: Inline scalar functions of the contact geometry (docs/model.md, section 3):
-#: they take the components of vectors and semi-axes one by one, as the
-#: formulas in their docstrings do, and no array. Their bound is checked
-#: separately so that it cannot grow either.
+#: they take vectors as 3-tuples and a spheroid's semi-axes as a 2-tuple
+#: (``engine/contact.py``), and no array. Their bound is checked separately
+#: so that it cannot grow (it was 16 while they took every component as an
+#: argument of its own).
 SCALAR_GEOMETRY = {"spheroid_contact", "_contact_function_curvature",
                    "_contact_function_value", "_contact_function_slope",
                    "separated_along_centre_line", "_solve_shape_system"}
-MAX_SCALAR_GEOMETRY_ARGUMENTS = 16
+MAX_SCALAR_GEOMETRY_ARGUMENTS = 8
 
 #: Inline helpers called once per listed pair inside the pair loops: they
 #: take the arrays of the records one by one, because a record field read
