@@ -117,6 +117,13 @@ def _add_bench(subparsers):
     p.add_argument("--warmup-steps", type=int, default=200,
                    help="at least this many untimed steps (default 200)")
     p.add_argument("--seed", type=int, default=1, help="seed of the initial state")
+    p.add_argument("--breakdown", action="store_true",
+                   help="also time the phases of a step one by one (one thread) and "
+                        "estimate the CPU's limit for the same work (engine.breakdown; "
+                        "a table to standard error, 'breakdown' and 'limit' in the JSON)")
+    p.add_argument("--sample-interval", type=float, default=1e-3,
+                   help="with --breakdown: strain between samples, for the cost of "
+                        "measuring per particle-step (default %(default)g)")
     p.set_defaults(handler=_run_bench)
 
 

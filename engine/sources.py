@@ -11,7 +11,9 @@ so comments, docstrings, blank lines and layout drop out, while any change
 of a statement, a name or a constant changes it. Left out are the front
 ends, which only translate a command into a ``Scene`` and a ``RunSpec`` (both
 recorded in every run file) or time a run: ``engine/cli.py``,
-``engine/bench.py`` and ``engine/__main__.py``.
+``engine/bench.py``, ``engine/breakdown.py`` (whose kernels are therefore
+never cached: an edit of it must not leave stale ones) and
+``engine/__main__.py``.
 
 The digest is used in three places, always this function's value:
 
@@ -38,7 +40,8 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 #: The packages whose modules a run's numbers come from.
 RESULT_PACKAGES = ("engine", "timeseries")
 #: Modules of those packages that only drive or time a run from the outside.
-FRONT_ENDS = ("engine/cli.py", "engine/bench.py", "engine/__main__.py")
+FRONT_ENDS = ("engine/cli.py", "engine/bench.py", "engine/breakdown.py",
+              "engine/__main__.py")
 
 
 def result_modules(root=PACKAGE_ROOT):

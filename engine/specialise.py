@@ -30,13 +30,21 @@ def _key(args):
         for arg in args)
 
 
-def call(kernel, *args):
-    """``kernel(*args)`` through the variant compiled for these flags."""
+def entry_point(kernel, *args):
+    """The entry point of the variant of ``kernel`` for these arguments (the
+    flags as literal types), compiled or loaded once; a caller that calls it
+    many times with arguments of the same types may keep it and skip the
+    look-up (``engine.breakdown`` times kernels that way)."""
     key = (kernel, _key(args))
-    entry_point = _entry_points.get(key)
-    if entry_point is None:
+    entry = _entry_points.get(key)
+    if entry is None:
         signature = tuple(types.literal(arg) if isinstance(arg, bool) else numba.typeof(arg)
                           for arg in args)
-        entry_point = kernel.compile(signature)
-        _entry_points[key] = entry_point
-    return entry_point(*args)
+        entry = kernel.compile(signature)
+        _entry_points[key] = entry
+    return entry
+
+
+def call(kernel, *args):
+    """``kernel(*args)`` through the variant compiled for these flags."""
+    return entry_point(kernel, *args)(*args)
