@@ -125,7 +125,9 @@ def gamma_error(y, s_taus=None):
 
     Returns ``(error, tau_int, window, dof, relative_error, window_found)``
     of the window that gave it; a constant series gives error 0, ``tau_int``
-    0.5."""
+    0.5. Where no window gives a positive variance (a short series with a
+    strongly negative autocorrelation), the error of uncorrelated samples,
+    with ``window_found`` False (so: unreliable)."""
     y = np.asarray(y, dtype=np.float64)
     n = y.shape[0] if y.ndim == 1 else 0
     if y.ndim != 1 or n < 4:
@@ -142,11 +144,19 @@ def gamma_error(y, s_taus=None):
         found = window(gamma, n, s_tau)
         W = found if found is not None else max(1, n // 2)
         C = (gamma[0] + 2.0 * gamma[1:W + 1].sum()) * (1.0 + (2.0 * W + 1.0) / n)
-        C = max(C, 0.0)
+        if C <= 0.0:
+            # A sum of Gamma(t) that is not positive (a short series whose
+            # negative tail outweighs Gamma(0)) determines no error.
+            continue
         result = (math.sqrt(C / n), C / (2.0 * gamma[0]), W, n / (2.0 * W + 1.0),
                   math.sqrt((2.0 * W + 1.0) / (2.0 * n)), found is not None)
         if best is None or result[0] > best[0]:
             best = result
+    if best is None:
+        # No window gives a positive variance: the error of uncorrelated
+        # samples (W = 0), flagged as not found, hence unreliable.
+        return (math.sqrt(gamma[0] / n), 0.5, 0, float(n), math.sqrt(1.0 / (2.0 * n)),
+                False)
     return best
 
 

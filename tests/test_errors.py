@@ -98,6 +98,18 @@ def test_independent_samples_and_constant_series():
     assert (flat["value"], flat["error"], flat["reliable"]) == (3.0, 0.0, True)
 
 
+def test_a_series_whose_autocorrelation_sums_below_zero_gets_a_flagged_error():
+    """An alternating short series (rho(1) near -1) makes every window's
+    variance sum negative: the error is then that of uncorrelated samples,
+    positive (a fit can weigh it), and flagged unreliable. (The smoke
+    scale's capped frac_T at phi 0.62 had error 0 this way.)"""
+    rng = np.random.default_rng(5)
+    x = np.tile([1.0, -1.0], 5) + 0.01 * rng.standard_normal(10)
+    result = errors.mean_error(x)
+    assert result["error"] == pytest.approx(np.std(x) / np.sqrt(10), rel=1e-12)
+    assert result["error"] > 0 and not result["reliable"]
+
+
 def test_a_ratio_gets_the_propagated_error_and_a_correlated_difference_none():
     rng = np.random.default_rng(17)
     n = 20000
