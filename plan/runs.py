@@ -189,7 +189,7 @@ def phi_J_alphas(scale, figure):
 def all_scenes(scale, phi_J):
     """Every run of the scale: the figures' and the phi_J scans', once each."""
     scenes = {s for figure in figure_spec.FIGURES for s in figure_scenes(scale, figure, phi_J)}
-    scenes |= {s for alpha in scale.alphas for s in phi_J_scan_scenes(scale, alpha)}
+    scenes |= {s for alpha in scanned_alphas(scale) for s in phi_J_scan_scenes(scale, alpha)}
     return sorted(scenes)
 
 

@@ -78,6 +78,7 @@ def planned_strains(wildcards):
 def run_production(wildcards):
     """The production strain of a run (plan.runs.production_strain): the
     scale's, or a replica's share of its ensemble's; written exactly."""
+    # Undivided, the value as configured: a finished run keeps its params.
     if not SCALE_PLAN.ensemble_production:
         return S["production_strain"]
     return naming.general(plan_runs.production_strain(SCALE_PLAN, wildcards_scene(wildcards)))

@@ -133,11 +133,8 @@ def replicas_choice_text():
             scale = dataclasses.replace(
                 SCALE_PLAN, replicas=dict.fromkeys(plan_scale.ROLES, 1),
                 production_strain=SCALE_PLAN.production_strain / count)
-            scenes = {s for figure in FIGURES
-                      for s in plan_runs.figure_scenes(scale, figure, estimated_phi_J)}
-            scenes |= {s for figure in FIGURES for a in plan_runs.phi_J_alphas(scale, figure)
-                       for s in plan_runs.phi_J_scan_scenes(scale, a)}
-            runs = [run_settings(s, scale) for s in plan_runs.with_chains(scale, scenes)
+            every = plan_runs.with_chains(scale, plan_runs.all_scenes(scale, estimated_phi_J))
+            runs = [run_settings(s, scale) for s in every
                     if (plan_runs.run_class(scale, s) == "N_large") == large]
             core = count * sum(run["threads"] * 3600 * run_hours(run) for run in runs)
             return core, critical_path(runs, scale).seconds
