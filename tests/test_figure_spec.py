@@ -50,6 +50,7 @@ def fig4_run_densities(snakefile_dir, tmp_path):
     return {alpha: sorted(phis) for alpha, phis in densities.items()}
 
 
+@pytest.mark.slow  # starts Snakemake
 def test_workflow_runs_fig4_from_the_spec_floor_up(tmp_path):
     expected = spec.densities_from("fig4", QUICK_PHIS)
     assert expected[0] == spec.PHI_MIN["fig4"]

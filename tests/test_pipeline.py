@@ -13,6 +13,9 @@ import xarray as xr
 
 from analysis.aggregate import open_runs
 
+#: Every test here starts Snakemake: the slow tier (docs/testing.md).
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile")]
 FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11"]

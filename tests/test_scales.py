@@ -8,6 +8,9 @@ import pytest
 
 from test_pipeline import REPO, snakemake
 
+#: Every test here starts Snakemake: the slow tier (docs/testing.md).
+pytestmark = pytest.mark.slow
+
 def engine_runs(stdout):
     """The options of every `engine run` command of a dry run (-p)."""
     runs = {}
