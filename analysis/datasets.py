@@ -32,7 +32,9 @@ ALPHA_ATOL = 1e-9
 #: What a fitted ``gammadot -> 0`` value may be, by quantity: ``(lo, hi,
 #: width)``. A value outside ``[lo, hi]`` is not physical; an error as large
 #: as ``width`` (``hi - lo``, or the natural scale where the range is open:
-#: the contact fractions add up to 1) says nothing. ``T``, ``R`` are means
+#: the contact fractions add up to 1) says nothing. Where no width is given,
+#: the scale is that of the values fitted (``Fit.value_scale``): an error as
+#: large as every one of them says nothing either. ``T``, ``R`` are means
 #: of squares (``>= 0``; ``T`` may exceed 1 since ``X`` is negative), ``gRT``
 #: a correlation coefficient, ``W``, ``v/w`` and ``p`` ratios and a
 #: pressure of positive quantities (docs/model.md, section 5).
@@ -96,6 +98,9 @@ class Fit:
     #: points whose error is flagged unreliable (docs/errors.md; their fit's
     #: errors carry the Birge factor, analysis/fits.py)
     unreliable: int = 0
+    #: the largest ``|Q|`` of the points fitted (nan if unknown): the width
+    #: of a quantity whose physical range gives none
+    value_scale: float = math.nan
 
     def curve(self, gammadot):
         """The fitted curve at ``gammadot``."""
@@ -119,6 +124,10 @@ class Fit:
         if width is not None and np.isfinite(self.Q0_err) and self.Q0_err >= width:
             return (f"{what} gives {self.Q0:.3g} +- {self.Q0_err:.2g}, an error as wide as "
                     f"its physical range ({width:g}): not determined")
+        if (width is None and np.isfinite(self.Q0_err) and np.isfinite(self.value_scale)
+                and self.Q0_err >= self.value_scale):
+            return (f"{what} gives {self.Q0:.3g} +- {self.Q0_err:.2g}, an error as large as "
+                    f"the values fitted (at most {self.value_scale:.3g}): not determined")
         return ""
 
     @property
@@ -244,7 +253,17 @@ class Datasets:
         return Fit(variable, float(alpha), float(phi), float(mu), int(N), Q0,
                    float(part("0_err")), float(part("a")), float(part("b")),
                    bool(part("converged", True)),
-                   self.rates_of(variable, alpha, phi, mu, N), int(part("unreliable", 0)))
+                   self.rates_of(variable, alpha, phi, mu, N), int(part("unreliable", 0)),
+                   self._value_scale(variable, alpha, phi, mu, N))
+
+    def _value_scale(self, variable, alpha, phi, mu, N):
+        """The largest ``|variable|`` of the runs at one scene (nan if none)."""
+        runs = self.select(alpha=alpha, phi=phi, mu=mu, N=N)
+        if variable not in runs:
+            return math.nan
+        values = np.abs(runs[variable].values)
+        values = values[np.isfinite(values)]
+        return float(values.max()) if values.size else math.nan
 
 
 def load(runs_path, extrapolations_path, phi_J_paths):

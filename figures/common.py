@@ -510,10 +510,12 @@ def _fraction(ax, artist):
     return ax.transAxes.inverted().transform(artist.get_window_extent())
 
 
-def legend(ax, **kw):
+def legend(ax, outside="right", **kw):
     """A legend inside the panel covering no data: where matplotlib finds
     room, else across the top (two columns where they fit) with the y range
-    raised to make room, else beside the panel."""
+    raised to make room, else outside the panel: to its ``right``, or
+    ``below`` it (for panels side by side, which a legend at their right
+    would squeeze)."""
     leg = ax.legend(loc="best", **kw)
     if not _covers(ax, leg):
         return leg
@@ -525,6 +527,8 @@ def legend(ax, **kw):
             _raise_top(ax, bottom)
             return leg
     leg.remove()
+    if outside == "below":
+        return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), **kw)
     return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)
 
 

@@ -1,9 +1,11 @@
 """Fig. 6: values extrapolated to gammadot -> 0 at phi_J(alpha) against alpha:
 W0 (a, alpha > 1), [v/w]0 (b), T0, X0, R0 (c, alpha > 1), -[wz/gammadot]0 (d).
 Filled points with error bars: usable fits (converged, inside the quantity's
-physical range); the legend's title gives the rates they come from and,
-where the comparison's gate (the study's A1..A4) says these rates do not
-reach it, that they are not the study's gammadot -> 0 values. Open points: where no
+physical range, an error narrower than it); a caption gives the rates they
+come from and, where the comparison's gate (the study's A1..A4) says these
+rates do not reach it, that they are not the study's gammadot -> 0 values
+(above the panels where it is the same for all with fits, else in each
+legend). Open points: where no
 fit is usable, the value at the lowest rate reached, labelled so. Stars:
 the study's published values, at alpha = 1.02 in a-c (S6, S5, S4) and the
 spheres' 1/2 in d (S10)."""
@@ -58,14 +60,21 @@ def draw(data):
                       else LABELS_0[name])
         _span(ax, subset)
         shown[ax] = (fits, lowest, names)
+    captions = {ax: limits_caption(fits, limit_check(TRENDS[names[0]]))
+                for ax, (fits, _, names) in shown.items()}
+    # The rates behind the values and the gate: said once above the panels
+    # where every panel with fits has the same, else at the head of each legend.
+    shared = set(captions.values()) - {""}
+    shared = shared.pop().replace("\n", ": ", 1).replace("\n", " ") \
+        if len(shared) == 1 else None
+    if shared:
+        fig.suptitle(shared, fontsize=7)
     for ax, (fits, lowest, names) in shown.items():
         handles, labels = study_last(*ax.get_legend_handles_labels())
         if lowest:
             handles.append(lowest_handle(lowest))
             labels.append(handles[-1].get_label())
-        # the rates behind the values and the gate head the legend: placed
-        # with it where it covers no data
-        caption = limits_caption(fits, limit_check(TRENDS[names[0]]))
-        legend(ax, handles=handles, labels=labels, title=caption or None,
+        caption = None if shared else captions[ax] or None
+        legend(ax, outside="below", handles=handles, labels=labels, title=caption,
                title_fontsize=6.5, alignment="left")
     return fig

@@ -476,6 +476,19 @@ def test_a_fit_that_does_not_stand_for_its_limit(tmp_path, converged, q0, err, m
     assert row["verdict"] == "not-comparable" and message in row["note"], row["note"]
 
 
+@pytest.mark.parametrize("err, verdict", [(800.0, "not-comparable"), (1.9, "agrees")])
+def test_a_fit_error_as_large_as_every_value_fitted_says_nothing(tmp_path, err, verdict):
+    """W has an open range (no width of its own): W0 = 2 +- 800 (values
+    about 2, a W0 and a slope that trade off) is not determined; +- 1.9
+    is a (weak) value."""
+    data = fitted_world("W", {1.02: 2.0}, errs=err)
+    row = run_row(tmp_path, data, [{"label": "W0", "study": 2.0, "test": "equal",
+                                    "values": extrapolated("W", 1.02)}])
+    assert row["verdict"] == verdict, row["note"]
+    if verdict == "not-comparable":
+        assert "an error as large as the values fitted" in row["note"], row["note"]
+
+
 def test_a_ratio_of_one_run_by_itself_is_not_a_ratio(tmp_path):
     points = [{"alpha": 1.02, "phi": 0.65, "gammadot": 1e-4, "values": {"W": (2.0, 0.01)}}]
     side = {"from": "runs", "variable": "W", "alpha": 1.02, "phi": "phi_J"}

@@ -359,13 +359,18 @@ def test_fig6_c_a_fraction_outside_its_range_is_not_a_limit():
 def test_fig6_marks_fits_that_do_not_reach_the_study_regime():
     """At the quick scale's rates (1e-4..1e-2) the fits are labelled with
     their rates and each panel says they are not the study's gammadot -> 0
-    values (the comparison's gate, 1e-6); at 1e-7..1e-4 nothing is said."""
+    values (the comparison's gate, 1e-6); at 1e-7..1e-4 nothing is said.
+    The caption is said once above the panels where all panels with fits
+    share it, else at the head of each legend."""
     for rates, marked in (((1e-4, 1e-3, 3e-3, 1e-2), True), (RATES, False)):
         fig = draw("fig6", FigureData(*synthetic(rates=rates)))
+        shared = fig.get_suptitle()
         for ax in visible_axes(fig):
-            title = ax.get_legend().get_title().get_text()
+            title = shared or ax.get_legend().get_title().get_text()
             assert ("not the study's" in title) == marked, (rates, title)
             assert "fit" in title and f"{rates[0]:.0e}" in title
+            if shared:
+                assert ax.get_legend().get_title().get_text() == ""
         plt.close(fig)
 
 
