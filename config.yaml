@@ -170,7 +170,12 @@ scales:
   # The full study (docs/figures.md), for a cluster.
   paper:
     N: 1024
-    N_large: 65536
+    # Fig 11c from replicas of N = 1024 (wz below), not the study's N = 65536
+    # runs: the replicas check measured the same -wz/gammadot both ways
+    # (docs/replicas.md, "The paper scale's fig 11c"), and N = 65536 would
+    # put a critical path of years on the scale. The study's own choice is
+    # one override away (the same section).
+    N_large: 1024
     dt: 0.1
     integrator: heun
     contact_tolerance: 1.0e-10
@@ -185,23 +190,23 @@ scales:
     phis: [0.50, 0.54, 0.58, 0.60, 0.62, 0.63, 0.64, 0.645, 0.648, 0.652, 0.655, 0.66,
            0.67, 0.68]
     phi_scan: [0.64, 0.65, 0.66, 0.67, 0.68, 0.69, 0.70, 0.71, 0.72]
+    # phi_J(alpha) from scans reaching two decades into the study's range
+    # (the comparison's gate for phi_J, A5), not down to 1e-8: a ladder at a
+    # determined phi_J waits for its scan, and scans to 1e-8 would double the
+    # critical path (docs/replicas.md, "A paper scale that can finish").
+    scan_gammadots: [1.0e-6, 2.0e-6, 5.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4]
     phi_J: {"1.0": 0.648, "1.02": 0.652}
     mu_capped: 0.1
     chain_init: true
-    # Fig 11c's N = 65536 runs stop once -wz/gammadot is known to 0.006, tighter
-    # than every measured strain-1 error at N = 1024 (0.0068-0.0165), as soon
-    # as their error is reliable, within production strain 0.25-1. The runs at
-    # N keep production_strain 1 (their target would be their own strain-1
-    # error: nothing to gain) and every run the fixed warm-ups (an auto
-    # warm-up of at most 0.5 has under the 100 samples MSER needs).
-    # docs/stopping.md, "In the workflow", says why.
-    accuracy:
-      check_every: 0.1
-      production:
-        N_large:
-          targets: {wz_over_gammadot: 0.006}
-          min_strain: 0.25
-          max_strain: 1.0
+    # Every scene as 4 replicas that share its production (each runs strain
+    # 0.25 after its own warm-up), so that a chain to 1e-8 takes 0.75 of
+    # strain a rate instead of 1.5; its error is that of one strain-1 run.
+    # Fig 11c's scenes (alphas_wz at phi_J) take 7 more replicas of the same
+    # kind: 11 x 0.25 = 2.75 of production, an error on -wz/gammadot of
+    # 0.0058 by the measured error per strain, within the 0.006 at which the
+    # N = 65536 runs of the earlier plan stopped (docs/replicas.md).
+    ensemble_production: true
+    replicas: {ladder: 4, sweeps: 4, scans: 4, wz: 11}
     # The cost-accuracy study (`snakemake cost`) of the issue: N = 1024 at phi_J(1.02).
     cost:
       alpha: 1.02

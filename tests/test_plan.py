@@ -172,8 +172,16 @@ def test_one_replica_is_the_plan_without_replicas():
 # ---- strains
 
 
+#: The study's own fig 11c at the paper scale (docs/replicas.md): N = 65536
+#: runs whose production an accuracy target decides.
+STUDY_LARGE_N = {"N_large": 65536, "replicas": {"ladder": 4, "sweeps": 4, "scans": 4, "wz": 1},
+                 "accuracy": {"check_every": 0.1, "production": {"N_large": {
+                     "targets": {"wz_over_gammadot": 0.006}, "min_strain": 0.25,
+                     "max_strain": 1.0}}}}
+
+
 def test_fixed_strains_and_strains_decided_by_accuracy():
-    quick, paper = scale(), scale("paper")
+    quick, paper = scale(), scale("paper", **STUDY_LARGE_N)
     never = lambda *a: pytest.fail("no accuracy targets at this scale")  # noqa: E731
     scene = Scene(1.02, 0.652, 1e-4, N=256)
     assert strains.planned_strains(quick, scene, never) == (0.2, 1.0, False)
@@ -191,7 +199,8 @@ def test_fixed_strains_and_strains_decided_by_accuracy():
     assert calls[0] == ({"wz_over_gammadot": 0.006}, 65536, 0.1)
     standard = Scene(1.5, 0.67, 1e-6, N=1024)
     assert runs.run_class(paper, standard) == "N"
-    assert strains.planned_strains(paper, standard, never) == (0.5, 1.0, False)
+    # each of the 4 replicas of a scene produces a quarter (ensemble_production)
+    assert strains.planned_strains(paper, standard, never) == (0.5, 0.25, False)
     auto = scale("quick", accuracy={"warmup": {"min_strain": 0.05, "max_strain": 0.5,
                                                "max_strain_chained": 0.3,
                                                "observables": ["p"]}})
@@ -318,3 +327,23 @@ def test_the_error_check_runs_each_scene_as_its_replicas_each_in_its_own_chain()
 def test_a_scale_without_an_error_check_is_refused_in_one_line():
     with pytest.raises(ValueError, match="scale paper has no error_check block"):
         runs.error_check_scenes(scale("paper"))
+
+
+def test_the_paper_scale_draws_fig_11c_from_replicas_of_N():
+    """As configured: fig 11c's scenes at N = 1024 as 11 replicas, the other
+    figures' as 4; every replica produces a quarter of the strain (fig 11c's
+    11 x 0.25 = 2.75 in all); the extra replicas chain in their own line;
+    the phi_J scans stop at 1e-6."""
+    paper = scale("paper")
+    phi_J = lambda alpha: paper.configured_phi_J(alpha) or 0.675  # noqa: E731
+    fig11 = runs.figure_scenes(paper, "fig11", phi_J)
+    fig5 = runs.figure_scenes(paper, "fig5", phi_J)
+    assert {s.N for s in fig11} == {1024}
+    at = lambda scenes, a, g: sorted({s.replica for s in scenes  # noqa: E731
+                                      if s.alpha == a and s.gammadot == g})
+    assert at(fig11, 2.5, 1e-8) == list(range(11)) and at(fig5, 2.5, 1e-8) == list(range(4))
+    assert at(fig11, 1.05, 1e-8) == list(range(4))   # not one of alphas_wz
+    extra = Scene(2.5, 0.675, 1e-8, N=1024, replica=9)
+    assert runs.production_strain(paper, extra) == 0.25
+    assert runs.chain_parent(paper, extra) == extra.at_rate(2e-8)
+    assert min(paper.scan_rates) == 1e-6 and min(paper.rates) == 1e-8
