@@ -79,3 +79,28 @@ speeds:
   particle_steps_per_second: 1227000.0
   size_bench_speed: 1392000.0
   size_ratio: 0.7727
+thread_command: 'python -m analysis thread-speedup /work/notes/threads/bench.jsonl --speed-file workflow/engine_speed.yaml
+  --machine AMD EPYC (2 vCPUs, KVM; 2-thread speed varies with the host''s phases, up to 1.7x between
+  runs: docs/performance.md), numba 0.68.1, threading layer omp; three rounds alternating 1 and 2 threads,
+  mean of each --command for r in 1 2 3; do for t in 1 2; do NUMBA_NUM_THREADS=2 python -m engine bench
+  --alpha 1.0 --alpha 1.02 --alpha 2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --threads $t --warmup-strain
+  0.05 --seconds 3; done; done > BENCH.jsonl'
+thread_machine: 'AMD EPYC (2 vCPUs, KVM; 2-thread speed varies with the host''s phases, up to 1.7x between
+  runs: docs/performance.md), numba 0.68.1, threading layer omp; three rounds alternating 1 and 2 threads,
+  mean of each'
+thread_speedups:
+- alpha: 1.0
+  integrator: heun
+  N: 1024
+  threads: 2
+  speedup: 1.04
+- alpha: 1.02
+  integrator: heun
+  N: 1024
+  threads: 2
+  speedup: 1.25
+- alpha: 2.0
+  integrator: heun
+  N: 1024
+  threads: 2
+  speedup: 1.33
