@@ -176,11 +176,17 @@ class Datasets:
 
     def rates_of(self, variable, alpha, phi, mu=math.inf, N=None):
         """The shear rates of the runs at one scene where ``variable`` is finite."""
+        return self._finite(variable, alpha, phi, mu, N)[0]
+
+    def _finite(self, variable, alpha, phi, mu, N):
+        """``(rates, values)`` of the runs at one scene where ``variable`` is
+        finite (both empty where it is not recorded)."""
         runs = self.select(alpha=alpha, phi=phi, mu=mu, N=self.N if N is None else N)
         if variable not in runs:
-            return ()
-        ok = np.isfinite(runs[variable].values)
-        return tuple(float(g) for g in runs["gammadot"].values[ok])
+            return (), np.empty(0)
+        values = runs[variable].values
+        ok = np.isfinite(values)
+        return tuple(float(g) for g in runs["gammadot"].values[ok]), values[ok]
 
     def _phi_J_index(self, alpha):
         if "alpha" not in self.phi_J.dims or "phi_J" not in self.phi_J:
@@ -250,20 +256,11 @@ class Datasets:
         Q0 = float(part("0"))
         if not np.isfinite(Q0):
             return None
+        rates, values = self._finite(variable, alpha, phi, mu, N)
         return Fit(variable, float(alpha), float(phi), float(mu), int(N), Q0,
                    float(part("0_err")), float(part("a")), float(part("b")),
-                   bool(part("converged", True)),
-                   self.rates_of(variable, alpha, phi, mu, N), int(part("unreliable", 0)),
-                   self._value_scale(variable, alpha, phi, mu, N))
-
-    def _value_scale(self, variable, alpha, phi, mu, N):
-        """The largest ``|variable|`` of the runs at one scene (nan if none)."""
-        runs = self.select(alpha=alpha, phi=phi, mu=mu, N=N)
-        if variable not in runs:
-            return math.nan
-        values = np.abs(runs[variable].values)
-        values = values[np.isfinite(values)]
-        return float(values.max()) if values.size else math.nan
+                   bool(part("converged", True)), rates, int(part("unreliable", 0)),
+                   float(np.abs(values).max()) if values.size else math.nan)
 
 
 def load(runs_path, extrapolations_path, phi_J_paths):
