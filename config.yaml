@@ -201,13 +201,12 @@ scales:
     # Every scene as 4 replicas that share its production (each runs strain
     # 0.25 after its own warm-up), so that a chain to 1e-8 takes 0.75 of
     # strain a rate instead of 1.5; its error is that of one strain-1 run.
-    # Fig 11c's scenes (alphas_wz at phi_J) take 7 more replicas of the same
-    # kind: 11 x 0.25 = 2.75 of production, an error on -wz/gammadot of
-    # 0.0058 by the error per strain of error_per_strain.yaml, the same
-    # measure by which the earlier plan's N = 65536 runs stopped at 0.006
-    # (docs/replicas.md).
+    # Fig 11c's scenes (alphas_wz at phi_J) take 19 more replicas of the same
+    # kind: 23 x 0.25 = 5.75 of production, an error on -wz/gammadot of
+    # 0.006 by the error per strain of error_per_strain.yaml raised by the
+    # 1.5 the recomputed errors add to it (docs/replicas.md).
     ensemble_production: true
-    replicas: {ladder: 4, sweeps: 4, scans: 4, wz: 11}
+    replicas: {ladder: 4, sweeps: 4, scans: 4, wz: 23}
     # Runs expected to take over 40 hours on one thread ask for two threads
     # where the speed file's measured speed-up says they pay: the critical
     # path's lowest rates (docs/replicas.md, "A paper scale that can finish").

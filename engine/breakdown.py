@@ -8,7 +8,8 @@ timers inside it would slow the kernels they time. The production kernels
 are therefore left as they are, and the phases are timed from Python, each
 by a kernel of its own that is compiled only when a breakdown is asked for
 and is built from the production pieces (the inline pair helpers of
-``engine.forces``, its screening loop, the integrator's block kernels). Each
+``engine.forces``, its window of spheroid solves, the integrator's block
+kernels). Each
 kernel does a little more than the one before, on the same state, so that
 the differences are the phases (ns per particle-step, one thread; the sums
 run over the configurations a step evaluates forces at, each from the warm
@@ -65,8 +66,8 @@ from . import specialise
 from .contact import (_contact_function_curvature, _contact_function_slope,
                       _contact_function_value, sphere_contact)
 from .box import advance_offset
-from .forces import (contact_force_torques, pair_contact, pair_separation, screen_pairs,
-                     sum_pair_forces)
+from .forces import (PAIR_WINDOW, contact_force_torques, new_pair_window, pair_contact,
+                     pair_separation, solve_pair_window, sum_pair_forces, window_geometry)
 from .integrate import heun_correct, heun_predict, verlet_first_half, verlet_second_half
 from .jit import kernel
 from .records import Configuration, Params
@@ -92,15 +93,9 @@ def call_overhead(pairs, config, bodies, params, scratch, spheroid):
 def screening_pass(pairs, config, bodies, params, scratch, spheroid):
     """The cheap tests of every listed pair as the force pass makes them
     (``forces.pair_separation``: the Lees–Edwards minimum image, the bounding
-    spheres and, for spheroids, the centre-line plane): the screening loop
-    ``forces.screen_pairs`` over all rows where the scene screens
-    (``scratch.candidates`` not empty), else a loop without branches.
-    Returns the number of pairs that may touch."""
+    spheres and, for spheroids, the centre-line plane), in a loop without
+    branches. Returns the number of pairs that may touch."""
     spheroid = literally(spheroid)
-    n = config.pos.shape[0]
-    if spheroid:
-        if scratch.candidates.shape[0] > 0:
-            return screen_pairs(0, n, n, pairs, config, bodies, params, scratch, spheroid)
     first, partner = pairs.first, pairs.partner
     pos, axis, offset = config.pos, config.axis, config.offset
     semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
@@ -115,33 +110,48 @@ def screening_pass(pairs, config, bodies, params, scratch, spheroid):
 @kernel(cache=False)
 def geometry_pass(pairs, config, bodies, params, scratch, spheroid):
     """``screening_pass`` and the contact geometry of the pairs the force pass
-    solves (``forces.pair_contact``, which updates ``pairs.lam``), in its
-    order and with its branch on contact, without the force terms: the sum
+    solves, as it solves them (spheroids: ``forces.solve_pair_window``,
+    window by window; spheres: ``forces.pair_contact``, with its branch on
+    contact; both update ``pairs.lam``), without the force terms: the sum
     of ``delta``'s gradient and arm of every contact is returned with the
     contacts and the solver iterations, so that none of it is left out."""
     spheroid = literally(spheroid)
     first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
-    candidates = scratch.candidates
     pos, axis, offset = config.pos, config.axis, config.offset
     semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
     n = pos.shape[0]
-    screened = spheroid and candidates.shape[0] > 0
-    visit_end = first.shape[0]
-    if screened:
-        visit_end = screen_pairs(0, n, n, pairs, config, bodies, params, scratch, spheroid)
+    count = first.shape[0]
     contacts = 0
     iterations = 0
     checksum = 0.0
-    for m in range(visit_end):
-        k = candidates[m] if screened else m
+    if spheroid:
+        lanes = new_pair_window()
+        window, result, outcome = lanes.columns, lanes.result, lanes.outcome
+        for window_start in range(0, count, PAIR_WINDOW):
+            solves, _ = solve_pair_window((window_start, min(window_start + PAIR_WINDOW, count)),
+                                          n, pairs, config, bodies, params, scratch, lanes)
+            for m in range(solves):
+                geometry = window_geometry(m, window, result, outcome)
+                iterations += geometry[11]
+                contacts += geometry[0] < 1.0
+                checksum += _contact_sum(geometry)
+        return contacts, iterations, checksum
+    for k in range(count):
         geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
                                 pair_lam, params, offset, spheroid)
         iterations += geometry[11]
-        if geometry[0] < 1.0:
-            contacts += 1
-            checksum += (geometry[1] + geometry[2] + geometry[3] + geometry[4]
-                         + geometry[5] + geometry[6])
+        contacts += geometry[0] < 1.0
+        checksum += _contact_sum(geometry)
     return contacts, iterations, checksum
+
+
+@kernel(inline="always")
+def _contact_sum(geometry):
+    """The sum of the gradient and the arm of a pair in contact (0 for one
+    apart), which keeps ``geometry_pass`` from leaving them out."""
+    total = (geometry[1] + geometry[2] + geometry[3] + geometry[4] + geometry[5]
+             + geometry[6])
+    return total if geometry[0] < 1.0 else 0.0
 
 
 @kernel(cache=False)

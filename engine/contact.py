@@ -203,6 +203,43 @@ def _contact_function_curvature(lam, h, dh, s, pair, g):
 
 
 @kernel(inline="always")
+def _pair_constants(u_i, u_j, shape_i, shape_j):
+    """The tuple ``(u_i, u_j, b_i^2, b_j^2, e_i, e_j, u_i . u_j)`` the
+    functions below take as ``pair`` (``e_k = a_k^2 - b_k^2``)."""
+    uix, uiy, uiz = u_i
+    ujx, ujy, ujz = u_j
+    semi_major_i, semi_minor_i = shape_i
+    semi_major_j, semi_minor_j = shape_j
+    bi2 = semi_minor_i * semi_minor_i
+    bj2 = semi_minor_j * semi_minor_j
+    ei = semi_major_i * semi_major_i - bi2
+    ej = semi_major_j * semi_major_j - bj2
+    cos_ij = uix * ujx + uiy * ujy + uiz * ujz
+    return (u_i, u_j, bi2, bj2, ei, ej, cos_ij)
+
+
+@kernel(inline="always")
+def _contact_geometry(lam, f, x, x_on_ui, pair):
+    """The result of a converged solve at ``lam`` (``f = F(lam)``, ``x =
+    G(lam)^-1 r``, ``x_on_ui = u_i . x``): ``(delta, grad_x, grad_y, grad_z,
+    arm_x, arm_y, arm_z)`` with ``delta = sqrt(f)``, ``grad_r delta = lam (1 -
+    lam) x / delta`` and the arm ``(1 - lam) A_i^-1 x`` (module docstring)."""
+    u_i, _, bi2, _, ei, _, _ = pair
+    uix, uiy, uiz = u_i
+    xx, xy, xz = x
+    delta = np.sqrt(max(f, 0.0))
+    w = lam * (1.0 - lam)
+    scale = w / delta
+    g = scale if delta > 0.0 else 0.0
+    # Contact point: (1 - lam) A_i^-1 x = (1 - lam) (b_i^2 x + e_i (u_i . x) u_i)
+    one_minus = 1.0 - lam
+    arm_x = one_minus * (bi2 * xx + ei * x_on_ui * uix)
+    arm_y = one_minus * (bi2 * xy + ei * x_on_ui * uiy)
+    arm_z = one_minus * (bi2 * xz + ei * x_on_ui * uiz)
+    return delta, g * xx, g * xy, g * xz, arm_x, arm_y, arm_z
+
+
+@kernel(inline="always")
 def spheroid_contact(r, u_i, u_j, shape_i, shape_j, lam_start, tolerance,
                      reject_at=np.inf):
     """Perram–Wertheim contact of two spheroids by safeguarded Newton on ``F'``:
@@ -244,16 +281,7 @@ def spheroid_contact(r, u_i, u_j, shape_i, shape_j, lam_start, tolerance,
     exit only for non-overlapping pairs, iteration counts).
     """
     rx, ry, rz = r
-    uix, uiy, uiz = u_i
-    ujx, ujy, ujz = u_j
-    semi_major_i, semi_minor_i = shape_i
-    semi_major_j, semi_minor_j = shape_j
-    bi2 = semi_minor_i * semi_minor_i
-    bj2 = semi_minor_j * semi_minor_j
-    ei = semi_major_i * semi_major_i - bi2
-    ej = semi_major_j * semi_major_j - bj2
-    cos_ij = uix * ujx + uiy * ujy + uiz * ujz
-    pair = (u_i, u_j, bi2, bj2, ei, ej, cos_ij)
+    pair = _pair_constants(u_i, u_j, shape_i, shape_j)
     if rx * rx + ry * ry + rz * rz == 0.0:
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lam_start, 0)
 
@@ -290,16 +318,149 @@ def spheroid_contact(r, u_i, u_j, shape_i, shape_j, lam_start, tolerance,
             curvature = 0.0
         lam = trial
 
-    xx, xy, xz = x
-    delta = np.sqrt(max(f, 0.0))
-    w = lam * (1.0 - lam)
-    if delta > 0.0:
-        g = w / delta
-    else:
-        g = 0.0
-    # Contact point: (1 - lam) A_i^-1 x = (1 - lam) (b_i^2 x + e_i (u_i . x) u_i)
-    one_minus = 1.0 - lam
-    arm_x = one_minus * (bi2 * xx + ei * x_on_ui * uix)
-    arm_y = one_minus * (bi2 * xy + ei * x_on_ui * uiy)
-    arm_z = one_minus * (bi2 * xz + ei * x_on_ui * uiz)
-    return (delta, g * xx, g * xy, g * xz, arm_x, arm_y, arm_z, lam, iterations)
+    delta, gx, gy, gz, arm_x, arm_y, arm_z = _contact_geometry(lam, f, x, x_on_ui, pair)
+    return (delta, gx, gy, gz, arm_x, arm_y, arm_z, lam, iterations)
+
+
+@kernel(inline="always")
+def spheroid_contact_two_steps(r, u_i, u_j, shape_i, shape_j, lam_start, tolerance,
+                               reject_at):
+    """``spheroid_contact`` for a warm-started pair, without a branch:
+    exactly its first two iterations, computed whatever happens, and the
+    outcome chosen by selects. Returns ``(done, delta, grad_x, grad_y,
+    grad_z, arm_x, arm_y, arm_z, lam, iterations)``: when ``done`` the rest
+    is bit for bit ``spheroid_contact``'s result; when not (the solve needs a
+    third iteration, a second curvature or bisection, or the centres
+    coincide) call ``spheroid_contact``.
+
+    Why: a pair in the sheared steady state ends after one or two iterations
+    (the iteration counts of docs/performance.md), a coin toss a branch
+    predictor loses about half the time, and one solve is a chain of
+    dependent operations. Without branches, the solves of consecutive pairs
+    (``forces.block_forces`` passes a window of them) overlap in the core
+    and may share vector lanes; the work of the iteration a pair did not
+    need is the price.
+
+    The two iterations, as ``spheroid_contact`` does them from ``lam0``:
+    iteration 1 computes ``F``, ``F'`` and ``F''`` at ``lam0``; it returns
+    early when ``F >= reject_at``, or stops when the Newton step
+    ``-F'/F''`` is below ``tolerance`` (or the bracket is); else it moves to
+    ``lam1`` (Newton, or bisection when the step leaves the bracket) and
+    keeps ``F''`` if the step was at most ``CURVATURE_REUSE_STEP``.
+    Iteration 2 computes ``F`` and ``F'`` at ``lam1``; it returns early when
+    ``F >= reject_at``, or stops when the kept ``F''`` puts the step below
+    ``tolerance``.
+
+    Tests: ``tests/test_contact.py`` (the same bits as ``spheroid_contact``
+    wherever ``done``, over random pairs of every kind).
+    """
+    # Every ternary below chooses between values already computed: so LLVM
+    # makes it a select, not a branch.
+    rx, ry, rz = r
+    pair = _pair_constants(u_i, u_j, shape_i, shape_j)
+    lam0 = min(max(lam_start, 1e-12), 1.0 - 1e-12)
+    # Iteration 1.
+    f1, h1, x1, g1 = _contact_function_value(lam0, r, pair)
+    df1, dh1, s1, x_on_ui1 = _contact_function_slope(lam0, h1, x1, pair)
+    rising = df1 > 0.0
+    lo = lam0 if rising else 0.0
+    hi = 1.0 if rising else lam0
+    curvature = _contact_function_curvature(lam0, h1, dh1, s1, pair, g1)
+    concave = curvature < 0.0
+    newton_step = -df1 / curvature
+    step = newton_step if concave else np.inf
+    stop1 = (abs(step) <= tolerance) | (hi - lo <= tolerance)
+    trial = lam0 + step
+    inside = (lo < trial) & (trial < hi)
+    midpoint = 0.5 * (lo + hi)
+    lam1 = trial if inside else midpoint
+    kept = inside & (abs(step) <= CURVATURE_REUSE_STEP)
+    # Iteration 2.
+    f2, h2, x2, _ = _contact_function_value(lam1, r, pair)
+    df2, _, _, x_on_ui2 = _contact_function_slope(lam1, h2, x2, pair)
+    stop2 = kept & concave & (abs(df2) <= tolerance * -curvature)
+
+    early1 = f1 >= reject_at
+    early2 = f2 >= reject_at
+    first_iterate = early1 | stop1
+    lam = lam0 if first_iterate else lam1
+    f = f1 if first_iterate else f2
+    x1x, x1y, x1z = x1
+    x2x, x2y, x2z = x2
+    x = (x1x if first_iterate else x2x, x1y if first_iterate else x2y,
+         x1z if first_iterate else x2z)
+    x_on_ui = x_on_ui1 if first_iterate else x_on_ui2
+    delta, gx, gy, gz, arm_x, arm_y, arm_z = _contact_geometry(lam, f, x, x_on_ui, pair)
+    early = early1 | ((not stop1) & early2)
+    done = early1 | stop1 | early2 | stop2
+    done = done & (rx * rx + ry * ry + rz * rz != 0.0)
+    # An early exit reports delta = sqrt(F) >= 1 with no geometry, and keeps
+    # the warm start.
+    bound = np.sqrt(f)
+    return (done, bound if early else delta, 0.0 if early else gx,
+            0.0 if early else gy, 0.0 if early else gz, 0.0 if early else arm_x,
+            0.0 if early else arm_y, 0.0 if early else arm_z,
+            lam_start if early else lam, 1 if first_iterate else 2)
+
+
+#: Rows of the window ``spheroid_contact_window`` solves: pair ``m``'s
+#: separation, unit axes, semi-axes and warm start are
+#: ``window[WINDOW_SEPARATION + d, m]`` and so on.
+(WINDOW_SEPARATION, WINDOW_AXIS_I, WINDOW_AXIS_J, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
+ WINDOW_LAM_START) = (0, 3, 6, 9, 11, 13)
+#: Rows a window needs (the solve reads ``WINDOW_LAM_START + 1`` of them; the
+#: caller may keep more of its own below this).
+WINDOW_INPUT_ROWS = 14
+#: Values ``spheroid_contact_window`` writes per pair: ``delta``, the
+#: gradient, the arm and ``lam``, as ``spheroid_contact`` returns them.
+WINDOW_RESULTS = 8
+
+
+@kernel(inline="always")
+def store_window_result(result, m, solution):
+    """``result[8 m .. 8 m + 7]`` = ``solution``, the ``(delta, grad_x,
+    grad_y, grad_z, arm_x, arm_y, arm_z, lam)`` of pair ``m`` of a window.
+    Interleaved, one pair after the other: one stream of stores LLVM groups
+    into vectors, where eight rows of a 2-D array would need a run-time
+    check of every row against every other (more than LLVM makes, so it
+    would not vectorise ``spheroid_contact_window``)."""
+    base = WINDOW_RESULTS * m
+    delta, gx, gy, gz, ax, ay, az, lam = solution
+    result[base] = delta
+    result[base + 1] = gx
+    result[base + 2] = gy
+    result[base + 3] = gz
+    result[base + 4] = ax
+    result[base + 5] = ay
+    result[base + 6] = az
+    result[base + 7] = lam
+
+
+@kernel(noinline=True, error_model="numpy")
+def spheroid_contact_window(window, count, tolerance, reject_at, result, outcome):
+    """``spheroid_contact_two_steps`` for pairs ``0 .. count - 1`` of a
+    window (``window`` a float64 array with the rows ``WINDOW_*`` above, one
+    column a pair): ``result[8 m .. 8 m + 7]`` gets pair ``m``'s ``(delta,
+    grad_x, grad_y, grad_z, arm_x, arm_y, arm_z, lam)`` and ``outcome[m]``
+    its Newton iterations (1 or 2), or 0 where the pair needs
+    ``spheroid_contact`` itself (``result`` is then not its answer).
+
+    The loop has no branch, and numba hands LLVM arrays it can check for
+    overlap once (one input, one result, one outcome): LLVM vectorises it
+    (8 pairs a vector with AVX-512). Each lane computes what the scalar code
+    computes, operation for operation, so the bits are the same.
+    """
+    for m in range(count):
+        (done, delta, gx, gy, gz, ax, ay, az, lam,
+         iterations) = spheroid_contact_two_steps(
+            (window[WINDOW_SEPARATION, m], window[WINDOW_SEPARATION + 1, m],
+             window[WINDOW_SEPARATION + 2, m]),
+            (window[WINDOW_AXIS_I, m], window[WINDOW_AXIS_I + 1, m],
+             window[WINDOW_AXIS_I + 2, m]),
+            (window[WINDOW_AXIS_J, m], window[WINDOW_AXIS_J + 1, m],
+             window[WINDOW_AXIS_J + 2, m]),
+            (window[WINDOW_SHAPE_I, m], window[WINDOW_SHAPE_I + 1, m]),
+            (window[WINDOW_SHAPE_J, m], window[WINDOW_SHAPE_J + 1, m]),
+            window[WINDOW_LAM_START, m], tolerance, reject_at)
+        store_window_result(result, m, (delta, gx, gy, gz, ax, ay, az, lam))
+        outcome[m] = iterations if done else 0

@@ -25,8 +25,12 @@ import numpy as np
 from numba import literally
 
 from .box import minimum_image
-from .contact import separated_along_centre_line, sphere_contact, spheroid_contact
+from .contact import (WINDOW_AXIS_I, WINDOW_AXIS_J, WINDOW_INPUT_ROWS, WINDOW_LAM_START,
+                      WINDOW_RESULTS, WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
+                      separated_along_centre_line, sphere_contact, spheroid_contact,
+                      spheroid_contact_window, store_window_result)
 from .jit import kernel
+from .records import PairWindow
 
 
 @kernel(inline="always")
@@ -39,8 +43,8 @@ def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_le
     when cheap tests prove the pair apart: its bounding spheres (radius the
     semi-major axis) do not overlap, or, for spheroids, the plane normal to
     the centre line separates it (``contact.separated_along_centre_line``).
-    No branch depends on the data (``&`` on booleans), so that
-    ``screen_pairs`` has none.
+    No branch depends on the data (``&`` on booleans), so that the first
+    loop of ``solve_pair_window`` has none.
 
     The per-pair helpers take the arrays of the records (``engine.records``)
     one by one, unpacked by the kernel that loops over the pairs: a record
@@ -197,52 +201,6 @@ def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, ca
 # loop).
 
 
-#: Aspect ratio from which ``block_forces`` screens the pairs (see
-#: ``screen_pairs``): below it screening costs more than it saves (measured:
-#: docs/performance.md, "Pair screening").
-SCREEN_MIN_ALPHA = 1.75
-
-
-@kernel(inline="always")
-def screen_pairs(start, end, block_end, pairs, config, bodies, params, scratch, spheroid):
-    """List in ``scratch.candidates[lo:]``, in increasing order, the pairs of
-    the rows of particles ``start .. end - 1`` (pairs ``lo = row_start[start]
-    .. row_start[end] - 1``) a pass must visit: its own pairs (partner below
-    ``block_end``) that may touch (``pair_separation``), and the crossing
-    ones (partner at or above ``block_end``) that ``scratch.touching``
-    marks. Returns the end of the list. A block pass screens its rows with
-    ``block_end = end``; a chunk of the pipelined step (``chunk_forces``),
-    whose pairs are all its own, with ``block_end = N``.
-
-    Why a separate loop: whether a pair may touch is a coin toss for slender
-    particles (about a quarter of the listed pairs out of reach, a third
-    separated by the centre-line plane), and a mispredicted branch costs
-    about as much as the test. Here nothing branches on the data, and the
-    pass over the list meets mostly pairs in contact. That pays only where
-    many listed pairs are apart (slender particles); for rounder ones and
-    spheres most listed pairs are in contact and the extra loop is a loss
-    (docs/performance.md). Hence ``SCREEN_MIN_ALPHA``. Screening changes no
-    result: the pairs it drops are those ``pair_contact`` would reject
-    (tested). Pairs that cross thread blocks are not screened (it gained
-    nothing there)."""
-    first, partner, touching, candidates = (pairs.first, pairs.partner, scratch.touching,
-                                            scratch.candidates)
-    pos, axis, offset = config.pos, config.axis, config.offset
-    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
-    box_length = params.box_length
-    lo = pairs.row_start[start]
-    hi = pairs.row_start[end]
-    count = lo
-    for k in range(lo, hi):
-        own = partner[k] < block_end
-        near = pair_separation(k, first, partner, pos, axis, semi_major, semi_minor,
-                               box_length, offset, spheroid)[4]
-        keep = (own & near) | ((not own) & touching[k])
-        candidates[count] = k
-        count += keep
-    return count
-
-
 @kernel
 def block_plan(first, partner, n, blocks):
     """Cut ``n`` particles into ``blocks`` contiguous blocks of (nearly)
@@ -334,19 +292,191 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
     return iterations
 
 
+#: Pairs a block pass of spheroids takes at a time (``own_spheroid_pairs``):
+#: enough for the vectorised solve, few enough that the window stays in the
+#: L1 cache.
+PAIR_WINDOW = 64
+
+#: Rows of a window beyond those the solve reads (``contact.WINDOW_*``):
+#: the image count ``image_y`` of ``box.minimum_image``.
+_WINDOW_IMAGE_Y = WINDOW_INPUT_ROWS
+_WINDOW_ROWS = WINDOW_INPUT_ROWS + 1
+
+
+@kernel(inline="always")
+def new_pair_window():
+    """A ``records.PairWindow`` for ``solve_pair_window``."""
+    return PairWindow(np.empty((_WINDOW_ROWS, PAIR_WINDOW)),
+                      np.empty(WINDOW_RESULTS * PAIR_WINDOW),
+                      np.empty(PAIR_WINDOW, dtype=np.int64),
+                      np.empty(PAIR_WINDOW, dtype=np.int64),
+                      np.empty(PAIR_WINDOW, dtype=np.int64))
+
+
+@kernel(inline="always")
+def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, lanes):
+    """Listed pairs ``span[0] .. span[1] - 1`` (at most ``PAIR_WINDOW``) up
+    to their contact geometry, in the ``records.PairWindow`` ``lanes``.
+    Returns ``(solves, visits)``: ``lanes.visit[:visits]`` are the pairs a
+    pass must add, in increasing order, the own pairs (partner below
+    ``block_end``) that may touch and the crossing ones in contact
+    (``scratch.touching``); the own ones are, in the same order,
+    ``lanes.solve[:solves]``, and the ``m``-th of them has its separation
+    and image in ``lanes.columns`` and its solve in ``lanes.result`` and
+    ``lanes.outcome`` (read them with ``window_geometry``).
+
+    Four loops: the cheap tests (``pair_separation``) list, without a
+    branch, the pairs that may touch and the entries to visit; the pairs
+    that may touch are copied into the columns; ``contact.
+    spheroid_contact_window`` solves them in vector lanes; the rare pair it
+    leaves is solved by ``contact.spheroid_contact``, and every solved pair's
+    warm start is updated. Why: the solve of one pair is a chain of
+    dependent operations, and whether a pair is near, or needs one iteration
+    or two, is a coin toss; lanes without branches do several pairs' work at
+    once (docs/performance.md)."""
+    window, result, outcome, solve, visit = (lanes.columns, lanes.result, lanes.outcome,
+                                             lanes.solve, lanes.visit)
+    first, partner, touching = pairs.first, pairs.partner, scratch.touching
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
+    box_length, tolerance = params.box_length, params.tolerance
+    solves = 0
+    visits = 0
+    for k in range(span[0], span[1]):
+        own = partner[k] < block_end
+        rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis,
+                                                    semi_major, semi_minor, box_length,
+                                                    offset, True)
+        # Written at the next free column whatever the tests say; kept (the
+        # column advances) only for an own pair that may touch.
+        window[WINDOW_SEPARATION, solves] = rx
+        window[WINDOW_SEPARATION + 1, solves] = ry
+        window[WINDOW_SEPARATION + 2, solves] = rz
+        window[_WINDOW_IMAGE_Y, solves] = image_y
+        solve[solves] = k
+        visit[visits] = k
+        solves += own & near
+        visits += (own & near) | ((not own) & touching[k])
+    for m in range(solves):
+        k = solve[m]
+        i = first[k]
+        j = partner[k]
+        for d in range(3):
+            window[WINDOW_AXIS_I + d, m] = axis[i, d]
+            window[WINDOW_AXIS_J + d, m] = axis[j, d]
+        window[WINDOW_SHAPE_I, m] = semi_major[i]
+        window[WINDOW_SHAPE_I + 1, m] = semi_minor[i]
+        window[WINDOW_SHAPE_J, m] = semi_major[j]
+        window[WINDOW_SHAPE_J + 1, m] = semi_minor[j]
+        window[WINDOW_LAM_START, m] = pair_lam[k]
+    spheroid_contact_window(window, solves, tolerance, 1.0, result, outcome)
+    for m in range(solves):
+        if outcome[m] == 0:
+            k = solve[m]
+            i = first[k]
+            j = partner[k]
+            (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
+                (window[WINDOW_SEPARATION, m], window[WINDOW_SEPARATION + 1, m],
+                 window[WINDOW_SEPARATION + 2, m]), (axis[i, 0], axis[i, 1], axis[i, 2]),
+                (axis[j, 0], axis[j, 1], axis[j, 2]), (semi_major[i], semi_minor[i]),
+                (semi_major[j], semi_minor[j]), pair_lam[k], tolerance, 1.0)
+            store_window_result(result, m, (delta, gx, gy, gz, ax, ay, az, lam))
+            outcome[m] = iterations
+    for m in range(solves):
+        pair_lam[solve[m]] = result[WINDOW_RESULTS * m + 7]
+    return solves, visits
+
+
+@kernel(inline="always")
+def window_geometry(lane, window, result, outcome):
+    """The geometry of the ``lane``-th solved pair of a window of
+    ``solve_pair_window`` (``lanes.columns``, ``lanes.result``,
+    ``lanes.outcome``), as ``pair_contact`` returns it: ``(delta, grad_x,
+    grad_y, grad_z, arm_x, arm_y, arm_z, rx, ry, rz, image_y,
+    iterations)``. It takes the arrays, not the record: it runs per pair."""
+    base = WINDOW_RESULTS * lane
+    return (result[base], result[base + 1], result[base + 2], result[base + 3],
+            result[base + 4], result[base + 5], result[base + 6],
+            window[WINDOW_SEPARATION, lane], window[WINDOW_SEPARATION + 1, lane],
+            window[WINDOW_SEPARATION + 2, lane], window[_WINDOW_IMAGE_Y, lane],
+            outcome[lane])
+
+
+@kernel(inline="always")
+def add_contact_terms(i, j, terms, force, torque):
+    """Add a contact's ``terms`` (``contact_force_torques``) to the totals of
+    its two particles."""
+    fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = terms
+    force[i, 0] += fx
+    force[i, 1] += fy
+    force[i, 2] += fz
+    force[j, 0] -= fx
+    force[j, 1] -= fy
+    force[j, 2] -= fz
+    torque[i, 0] += tix
+    torque[i, 1] += tiy
+    torque[i, 2] += tiz
+    torque[j, 0] += tjx
+    torque[j, 1] += tjy
+    torque[j, 2] += tjz
+
+
+@kernel(inline="always")
+def own_spheroid_pairs(start, end, block_end, pairs, config, bodies, params, scratch,
+                       capped):
+    """The pair pass of ``block_forces`` and ``chunk_forces`` for spheroids:
+    the rows of particles ``start .. end - 1``, their own pairs (partner
+    below ``block_end``: ``end`` for a block, ``N`` for a chunk of the
+    pipelined step) evaluated and added to both members, the stored terms of
+    their crossing pairs (partner from ``block_end`` on) to their first
+    member, every pair at its place in increasing order (the same sums, bit
+    for bit, as a pass pair by pair). Pairs go ``PAIR_WINDOW`` at a time
+    through ``solve_pair_window``. Returns the solver iterations."""
+    first, partner = pairs.first, pairs.partner
+    pair_force, pair_torque_i = scratch.pair_force, scratch.pair_torque_i
+    force, torque, vel, omega = config.force, config.torque, config.vel, config.omega
+    shear_velocity = params.gammadot * params.box_length
+    lanes = new_pair_window()
+    window, result, outcome, visit = lanes.columns, lanes.result, lanes.outcome, lanes.visit
+    iterations_total = 0
+    rows_end = pairs.row_start[end]
+    for window_start in range(pairs.row_start[start], rows_end, PAIR_WINDOW):
+        _, visits = solve_pair_window(
+            (window_start, min(window_start + PAIR_WINDOW, rows_end)), block_end, pairs,
+            config, bodies, params, scratch, lanes)
+        lane = 0
+        for m in range(visits):
+            k = visit[m]
+            i = first[k]
+            j = partner[k]
+            if j >= block_end:
+                force[i, 0] += pair_force[k, 0]
+                force[i, 1] += pair_force[k, 1]
+                force[i, 2] += pair_force[k, 2]
+                torque[i, 0] += pair_torque_i[k, 0]
+                torque[i, 1] += pair_torque_i[k, 1]
+                torque[i, 2] += pair_torque_i[k, 2]
+                continue
+            geometry = window_geometry(lane, window, result, outcome)
+            lane += 1
+            iterations_total += geometry[11]
+            if geometry[0] < 1.0:
+                add_contact_terms(i, j, contact_force_torques(
+                    i, j, geometry, vel, omega, shear_velocity, params, capped),
+                    force, torque)
+    return iterations_total
+
+
 @kernel(noinline=True, error_model="numpy")
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
     the comment above), into ``config.force`` and ``config.torque``: the
     stored terms of crossing pairs, and a serial pass over the block's own
-    pairs. Returns the solver iterations of that pass. ``scratch.candidates``
-    is scratch with one entry per listed pair for ``screen_pairs`` (a block
-    writes only its own rows' entries), or empty: then no pair is screened
-    out beforehand (``System`` screens only scenes with ``alpha >=
-    SCREEN_MIN_ALPHA``)."""
+    pairs (for spheroids ``own_spheroid_pairs``). Returns the solver
+    iterations of that pass."""
     first, partner, col_start, col_pair = (pairs.first, pairs.partner, pairs.col_start,
                                            pairs.col_pair)
-    touching, candidates = scratch.touching, scratch.candidates
+    touching = scratch.touching
     pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
                                                 scratch.pair_torque_j)
     force, torque = config.force, config.torque
@@ -377,17 +507,12 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
         torque[p, 0] = tx
         torque[p, 1] = ty
         torque[p, 2] = tz
+    if spheroid:
+        return own_spheroid_pairs(start, end, end, pairs, config, bodies, params, scratch,
+                                  capped)
     shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
-    # Slender spheroids visit only the pairs screened into ``candidates``;
-    # spheres and near-spheres (``candidates`` empty) visit all.
-    screened = spheroid and candidates.shape[0] > 0
-    visit_end = pairs.row_start[end]
-    if screened:
-        visit_end = screen_pairs(start, end, end, pairs, config, bodies, params,
-                                 scratch, spheroid)
-    for m in range(pairs.row_start[start], visit_end):
-        k = candidates[m] if screened else m
+    for k in range(pairs.row_start[start], pairs.row_start[end]):
         i = first[k]
         j = partner[k]
         if j >= end:
@@ -403,20 +528,8 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
                                 pair_lam, params, offset, spheroid)
         iterations_total += geometry[11]
         if geometry[0] < 1.0:
-            fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                i, j, geometry, vel, omega, shear_velocity, params, capped)
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
-            force[j, 0] -= fx
-            force[j, 1] -= fy
-            force[j, 2] -= fz
-            torque[i, 0] += tix
-            torque[i, 1] += tiy
-            torque[i, 2] += tiz
-            torque[j, 0] += tjx
-            torque[j, 1] += tjy
-            torque[j, 2] += tjz
+            add_contact_terms(i, j, contact_force_torques(
+                i, j, geometry, vel, omega, shear_velocity, params, capped), force, torque)
     return iterations_total
 
 
@@ -428,27 +541,26 @@ def chunk_forces(chunk, pairs, config, bodies, params, scratch, spheroid, capped
     totals of both members, which the step has set to zero beforehand
     (``zero_totals``). Returns the solver iterations.
 
-    The loop is ``block_forces``'s without the crossing pairs, written out
-    again on purpose: the shared forms tried (one inline pass for both with
-    the block end as an argument, or the additions in an inline helper) made
-    numba's code for this loop 1.5-2x slower (docs/performance.md, "Large
-    N")."""
-    first, partner, candidates = pairs.first, pairs.partner, scratch.candidates
+    For spheres the loop is ``block_forces``'s without the crossing pairs,
+    its additions written out again on purpose: the shared forms tried (one
+    inline pass for both with the block end as an argument, or the additions
+    in an inline helper, ``add_contact_terms``) made numba's code for this
+    loop 1.5-4x slower (docs/performance.md, "Large N"; with the helper,
+    spheres at ``N = 8192``: 1.70e6 against 6.52e6 particle-steps/s, while
+    the spheroid passes and ``block_forces`` lose nothing by it)."""
+    first, partner = pairs.first, pairs.partner
     force, torque = config.force, config.torque
     pos, vel, omega, axis, offset = (config.pos, config.vel, config.omega, config.axis,
                                      config.offset)
     semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
     start = scratch.bounds[chunk]
     end = scratch.bounds[chunk + 1]
+    if spheroid:
+        return own_spheroid_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
+                                  scratch, capped)
     shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
-    screened = spheroid and candidates.shape[0] > 0
-    visit_end = pairs.row_start[end]
-    if screened:
-        visit_end = screen_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
-                                 scratch, spheroid)
-    for m in range(pairs.row_start[start], visit_end):
-        k = candidates[m] if screened else m
+    for k in range(pairs.row_start[start], pairs.row_start[end]):
         i = first[k]
         j = partner[k]
         geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,

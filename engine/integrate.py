@@ -82,8 +82,7 @@ def evaluate_forces(pairs, config, bodies, params, scratch, spheroid, capped):
     The particles are cut into the blocks ``scratch.bounds`` (one per
     thread; ``forces.block_plan``): the ``crossing`` pairs first, in
     parallel, then each block's totals. The result does not depend on the
-    blocks. ``scratch.candidates`` is the scratch of the block passes' pair
-    screening, or empty for none (``forces.block_forces``).
+    blocks.
 
     ``spheroid`` and ``capped`` are compiled as literals: one machine-code
     variant per combination, with the other branches removed."""

@@ -70,8 +70,7 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: over chunk ``c`` follows its first pass over chunk ``c + lag``; ``lag`` is
 #: -1 for blocks), the ``crossing`` pairs between blocks
 #: (int64, ascending), ``touching`` (bool ``(P,)``: the crossing pair is in
-#: contact), ``candidates`` (int64 ``(P,)``, or empty for no screening:
-#: ``forces.screen_pairs``), the stored terms of the crossing pairs, each
+#: contact), the stored terms of the crossing pairs, each
 #: ``(P, 3)``: ``pair_force`` (on ``first``), ``pair_torque_i`` and
 #: ``pair_torque_j``; and ``block_displacement`` (``(blocks,)``: each
 #: block's largest squared non-affine displacement). The integrator
@@ -83,22 +82,19 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: ``dw~/dt`` at the start, ``quat_rate`` (``(N, 4)``) ``dq/dt`` at the start
 #: (Heun), ``spin_end`` the Euler prediction of ``w~`` at the end of the step.
 Scratch = namedtuple(
-    "Scratch", "bounds lag crossing touching candidates pair_force pair_torque_i "
+    "Scratch", "bounds lag crossing touching pair_force pair_torque_i "
                "pair_torque_j block_displacement pos_p vel_p omega_p quat_p axis_p "
                "force_p torque_p spin spin_rate quat_rate spin_end")
 
 
-def new_scratch(n, pair_count, bounds, crossing, screened, spheroid):
+def new_scratch(n, pair_count, bounds, crossing, spheroid):
     """Zeroed ``Scratch`` for ``n`` particles and ``pair_count`` listed
     pairs, the block plan ``(bounds, crossing)`` (``forces.block_plan``;
-    ``lag = -1``),
-    ``candidates`` only when ``screened``, body rates only for a
-    ``spheroid`` scene."""
+    ``lag = -1``), body rates only for a ``spheroid`` scene."""
     bodies = n if spheroid else 0
     return Scratch(
         bounds=bounds, lag=-1, crossing=crossing,
         touching=np.zeros(pair_count, dtype=np.bool_),
-        candidates=np.zeros(pair_count if screened else 0, dtype=np.int64),
         pair_force=np.zeros((pair_count, 3)), pair_torque_i=np.zeros((pair_count, 3)),
         pair_torque_j=np.zeros((pair_count, 3)),
         block_displacement=np.zeros(bounds.shape[0] - 1),
@@ -109,8 +105,17 @@ def new_scratch(n, pair_count, bounds, crossing, screened, spheroid):
         spin_end=np.zeros((bodies, 3)))
 
 
+#: The scratch of one window of spheroid pairs (``forces.solve_pair_window``,
+#: made by ``forces.new_pair_window``): ``columns`` (float64, ``(rows, W)``:
+#: one column a pair that may touch, the rows ``contact.WINDOW_*`` and its
+#: image count), ``result`` (float64 ``(8 W,)``) and ``outcome`` (int64
+#: ``(W,)``) of ``contact.spheroid_contact_window``, ``solve`` (int64
+#: ``(W,)``: the listed pair of each column) and ``visit`` (int64 ``(W,)``:
+#: the pairs a pass adds, in order). ``W`` is ``forces.PAIR_WINDOW``.
+PairWindow = namedtuple("PairWindow", "columns result outcome solve visit")
+
+
 #: The scene's choices, made once (``System``): ``spheroid`` (Perram–Wertheim
 #: contact, orientations integrated) or spheres, ``capped`` (``mu`` finite),
-#: ``screened`` (the force pass screens pairs first: ``alpha >=
-#: forces.SCREEN_MIN_ALPHA``), ``heun`` (else velocity Verlet).
-Variant = namedtuple("Variant", "spheroid capped screened heun")
+#: ``heun`` (else velocity Verlet).
+Variant = namedtuple("Variant", "spheroid capped heun")

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import SCREEN_MIN_ALPHA, block_plan, elastic_energy
+from .forces import block_plan, elastic_energy
 from .particles import Particles
 from .records import Bodies, Configuration, PairList, Params, Variant, new_scratch
 from .scene import Scene
@@ -56,7 +56,6 @@ STATE_SCALARS = ("step", "offset", "strain_since_build", "strain_start")
 def variant_of(scene):
     """The scene's choices as a ``records.Variant``."""
     return Variant(spheroid=not scene.is_sphere, capped=scene.capped,
-                   screened=scene.alpha >= SCREEN_MIN_ALPHA,
                    heun=scene.integrator == "heun")
 
 
@@ -287,13 +286,11 @@ class System:
     def _index_pairs(self):
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
             self.row_start, self.partner, self.scene.N)
-        # The scratch of a step for this list (records.Scratch); the
-        # candidates of the screened pair list only where screening pays
-        # (forces.screen_pairs), the block plan per thread count.
+        # The scratch of a step for this list (records.Scratch), the block
+        # plan per thread count.
         n = self.scene.N
         self._scratch = new_scratch(n, self.partner.shape[0], np.zeros(2, dtype=np.int64),
-                                    np.zeros(0, dtype=np.int64), self.variant.screened,
-                                    self.variant.spheroid)
+                                    np.zeros(0, dtype=np.int64), self.variant.spheroid)
         self._block_scratch = {}
 
     def _thread_scratch(self):

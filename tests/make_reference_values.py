@@ -94,7 +94,8 @@ CAP = 0.1
 #: ``dense``: a random packing from ``System.create``, sheared at
 #: ``GAMMADOT`` to a strain of 0.3 (Lees–Edwards offset 0.3 L), then random
 #: velocities and angular velocities added so that dissipation matters.
-#: ``alpha = 2`` is screened (``alpha >= forces.SCREEN_MIN_ALPHA``); ``mu``
+#: ``alpha = 2`` is slender (the case names say "screened" from when its
+#: force pass screened its pairs first); ``mu``
 #: finite is capped.
 CASES = {
     "spheres_pairs": (16, 1.0, PAIRS_PHI, math.inf, "pairs", 11),

@@ -44,11 +44,10 @@ def _sheared(alpha):
 def test_phase_kernels_do_the_work_of_the_force_pass(alpha):
     """``screening_pass`` keeps the pairs the force pass solves,
     ``geometry_pass`` makes its solver iterations and finds its contacts,
-    and the histogram counts every iteration (alpha = 2 is screened)."""
+    and the histogram counts every iteration."""
     numba.set_num_threads(1)
     system = _sheared(alpha)
     variant = system.variant
-    assert variant.screened == (alpha >= 1.75)
     lam = system.pair_lam.copy()
     pairs = system._pairs(lam.copy())
     config = system._configuration()

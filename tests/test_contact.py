@@ -23,8 +23,11 @@ from hypothesis import given, strategies as st
 from scipy.optimize import brentq, minimize_scalar
 from scipy.spatial.transform import Rotation
 
-from engine.contact import (MAX_NEWTON_ITERATIONS, separated_along_centre_line,
-                            sphere_contact, spheroid_contact)
+from engine.contact import (MAX_NEWTON_ITERATIONS, WINDOW_AXIS_I, WINDOW_AXIS_J,
+                            WINDOW_INPUT_ROWS, WINDOW_LAM_START, WINDOW_RESULTS,
+                            WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
+                            separated_along_centre_line, sphere_contact, spheroid_contact,
+                            spheroid_contact_window)
 
 #: Production stopping tolerance of the solver on ``lam`` (Scene default).
 TOLERANCE = 1e-10
@@ -528,3 +531,52 @@ def test_centre_line_plane_is_exact_where_it_is_the_contact_normal(alpha_i, alph
         pair = make_pair(ui, uj, n, alpha_i, alpha_j, 1.0, 1.4, target)
         assert centre_line_separates(pair) == expected, (target, pair["delta_ref"])
 
+
+
+def test_window_solve_gives_the_bits_of_the_scalar_solve(pairs):
+    """``spheroid_contact_window`` (two Newton iterations without a branch,
+    in vector lanes) gives, for every pair it settles, bit for bit what
+    ``spheroid_contact`` gives (with the force pass's early exit at
+    ``delta >= 1``), and leaves to it only the pairs that need more: over
+    the random and special pairs, warm-started at their ``lam*`` (as in a
+    run), a little off it, far off it and at 0.5, and coincident centres."""
+    starts = [0.0, 1e-7, 1e-4, 0.1]
+    rng = np.random.default_rng(5)
+    cases = []
+    for pair in pairs:
+        for offset in starts:
+            lam_start = float(np.clip(pair["lam_ref"] + offset * rng.normal(), 0.0, 1.0))
+            cases.append((pair, lam_start))
+        cases.append((pair, 0.5))
+    cases.append((dict(pairs[0], r=np.zeros(3)), 0.5))
+    count = len(cases)
+    window = np.zeros((WINDOW_INPUT_ROWS, count))
+    for m, (pair, lam_start) in enumerate(cases):
+        window[WINDOW_SEPARATION:WINDOW_SEPARATION + 3, m] = pair["r"]
+        window[WINDOW_AXIS_I:WINDOW_AXIS_I + 3, m] = pair["ui"]
+        window[WINDOW_AXIS_J:WINDOW_AXIS_J + 3, m] = pair["uj"]
+        window[WINDOW_SHAPE_I:WINDOW_SHAPE_I + 2, m] = pair["ai"], pair["bi"]
+        window[WINDOW_SHAPE_J:WINDOW_SHAPE_J + 2, m] = pair["aj"], pair["bj"]
+        window[WINDOW_LAM_START, m] = lam_start
+    result = np.full(WINDOW_RESULTS * count, np.nan)
+    outcome = np.full(count, -1, dtype=np.int64)
+    spheroid_contact_window(window, count, TOLERANCE, 1.0, result, outcome)
+    settled = 0
+    for m, (pair, lam_start) in enumerate(cases):
+        scalar = spheroid_contact(tuple(pair["r"]), tuple(pair["ui"]), tuple(pair["uj"]),
+                                  (pair["ai"], pair["bi"]), (pair["aj"], pair["bj"]),
+                                  lam_start, TOLERANCE, 1.0)
+        if outcome[m] == 0:
+            assert scalar[8] != 1 or np.all(pair["r"] == 0.0)
+            continue
+        settled += 1
+        lanes = result[WINDOW_RESULTS * m:WINDOW_RESULTS * (m + 1)]
+        assert np.array_equal(lanes.view(np.int64),
+                              np.array(scalar[:8]).view(np.int64)), m
+        assert outcome[m] == scalar[8] in (1, 2)
+    assert outcome[-1] == 0  # coincident centres: the scalar solve's case
+    # A run's warm starts: nearly all settled by the lanes.
+    warm = [m for m, (pair, lam_start) in enumerate(cases)
+            if abs(lam_start - pair["lam_ref"]) <= 1e-6]
+    assert np.mean(outcome[warm] > 0) > 0.9
+    assert settled > count / 2

@@ -39,23 +39,17 @@ def test_same_seed_same_trajectory_any_thread_count(scene):
 
 @pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS.replace(mu=0.1),
                                    SPHEROIDS.replace(alpha=2.0)],
-                         ids=["spheres", "capped spheroids", "screened spheroids"])
+                         ids=["spheres", "capped spheroids", "slender spheroids"])
 def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
     """The force sum cuts the particles into blocks (one per thread): forces,
     torques and warm starts are bit for bit the same for 1, 2, 3, 7 and N
-    blocks (N: every pair stored, then summed per particle). At alpha = 2
-    the block passes visit only the pairs ``forces.screen_pairs`` keeps."""
+    blocks (N: every pair stored, then summed per particle; for spheroids
+    the block passes solve their pairs in windows of
+    ``forces.PAIR_WINDOW``, which N blocks of one particle each cut
+    short)."""
     system = _run(scene, 20, 1)
-    candidates_kept = system._scratch.candidates
-    assert (candidates_kept.shape[0] > 0) == (scene.alpha >= 1.75)
-    assert system.variant.screened == (scene.alpha >= 1.75)
     results = []
-    # With alpha = 2 the last run also switches the screening off (empty
-    # candidates): it changes no result either.
-    plans = [(blocks, candidates_kept) for blocks in (1, 2, 3, 7, scene.N)]
-    if candidates_kept.shape[0] > 0:
-        plans.append((2, np.zeros(0, dtype=np.int64)))
-    for blocks, candidates in plans:
+    for blocks in (1, 2, 3, 7, scene.N):
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
         block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks)
@@ -65,8 +59,7 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         np.testing.assert_array_equal(
             crossing, np.flatnonzero(block_of[system._first] != block_of[system.partner]))
         scratch = new_scratch(scene.N, system.pair_count(), block_bounds, crossing,
-                              False, system.variant.spheroid)._replace(
-                                  candidates=candidates.copy())
+                              system.variant.spheroid)
         config = system._configuration()._replace(axis=np.zeros((scene.N, 3)),
                                                   force=force, torque=torque)
         iterations = specialise.call(

@@ -21,14 +21,16 @@ import pytest
 
 from engine import specialise
 from engine.contact import sphere_contact, spheroid_contact
-from engine.forces import cross_block_pair_forces, screen_pairs, sum_pair_forces
+from engine.forces import (PAIR_WINDOW, cross_block_pair_forces, new_pair_window,
+                           solve_pair_window, sum_pair_forces, window_geometry)
+from engine.jit import kernel
 from engine.records import Bodies, Configuration, PairList, Params, new_scratch
 
 BOX = 50.0
 
 
 def records(first, partner, pos, vel, omega, axis, a, b, lam, box=BOX, offset=0.0,
-            gammadot=0.0, k_d=None, mu=math.inf, bounds=None, candidates=False):
+            gammadot=0.0, k_d=None, mu=math.inf, bounds=None):
     """The records of the force kernels for hand-built pairs: every pair
     listed as crossing two blocks (or the blocks ``bounds``), so that its
     terms are stored in the scratch. Returns ``(pairs, config, bodies,
@@ -47,7 +49,7 @@ def records(first, partner, pos, vel, omega, axis, a, b, lam, box=BOX, offset=0.
     params = Params(0.0, box, gammadot, K_E, K_D if k_d is None else k_d, mu, TOLERANCE,
                     0.0, 0.0)
     scratch = new_scratch(n, count, np.array([0, 1, n]) if bounds is None else bounds,
-                          np.arange(count), candidates, False)
+                          np.arange(count), False)
     return pairs, config, bodies, params, scratch
 CENTRE = np.full(3, BOX / 2)
 K_E = 1.0
@@ -277,7 +279,7 @@ def test_pair_balance(capped):
     # one block per particle: every pair was stored above
     pairs, config, bodies, params, scratch = records(
         c["first"], c["partner"], c["pos"], c["vel"], c["omega"], c["axis"], c["a"], c["b"],
-        np.full(len(c["first"]), 0.5), mu=mu, bounds=np.arange(count + 1), candidates=True)
+        np.full(len(c["first"]), 0.5), mu=mu, bounds=np.arange(count + 1))
     scratch = scratch._replace(touching=touching, pair_force=force, pair_torque_i=torque_i,
                                pair_torque_j=torque_j)
     specialise.call(sum_pair_forces, pairs, config, bodies, params, scratch, True, bool(capped))
@@ -494,11 +496,41 @@ def test_solver_state_and_iteration_count():
     assert sphere.forces()[4] == 0
 
 
-def test_screen_keeps_every_pair_in_contact():
-    """``screen_pairs`` (which spares the force pass the pairs that cannot
-    touch) keeps every own pair in contact, by an unscreened solve, and every
-    crossing pair marked ``touching``, in increasing order; and it drops
-    pairs that overlap as bounding spheres but are apart."""
+@kernel
+def _windows(end, block_end, pairs, config, bodies, params, scratch, solved, visited,
+             geometry):
+    """``forces.solve_pair_window`` over the rows of particles ``0 .. end -
+    1``, window by window: the pairs it solves (``solved``), those a pass
+    must visit (``visited``) and the solved pairs' geometry (``geometry``,
+    one row each). Returns the counts of both."""
+    lanes = new_pair_window()
+    rows_end = pairs.row_start[end]
+    solves_total = 0
+    visits_total = 0
+    for window_start in range(0, rows_end, PAIR_WINDOW):
+        solves, visits = solve_pair_window((window_start,
+                                            min(window_start + PAIR_WINDOW, rows_end)),
+                                           block_end, pairs, config, bodies, params, scratch,
+                                           lanes)
+        for m in range(solves):
+            solved[solves_total + m] = lanes.solve[m]
+            row = window_geometry(m, lanes.columns, lanes.result, lanes.outcome)
+            geometry[solves_total + m, :11] = np.array(row[:11])
+            geometry[solves_total + m, 11] = row[11]
+        for m in range(visits):
+            visited[visits_total + m] = lanes.visit[m]
+        solves_total += solves
+        visits_total += visits
+    return solves_total, visits_total
+
+
+def test_pair_windows_visit_every_pair_in_contact_and_solve_as_one_pair_at_a_time():
+    """``forces.solve_pair_window`` (the spheroid block pass's cheap tests,
+    branch-free lists and vectorised solves) lists every own pair in contact,
+    by an unscreened solve, and every crossing pair marked ``touching``, in
+    increasing order, and drops pairs that overlap as bounding spheres but
+    are apart; and every pair it solves has, bit for bit, the geometry and
+    warm start ``contact.spheroid_contact`` gives it alone."""
     from engine import Scene, System
     system = System.create(Scene(N=128, alpha=2.0, phi=0.72, gammadot=1e-3, dt=0.05))
     p = system.particles
@@ -508,12 +540,16 @@ def test_screen_keeps_every_pair_in_contact():
     rows_end = system.row_start[end]  # the pairs of the rows of particles 0 .. end - 1
     rng = np.random.default_rng(3)
     touching = rng.random(first.shape[0]) < 0.5
-    scratch = system._scratch._replace(touching=touching,
-                                       candidates=np.zeros(first.shape[0], dtype=np.int64))
-    count = screen_pairs(0, end, end, system._pairs(),
-                         system._configuration()._replace(axis=axis), system._bodies,
-                         system._params, scratch, True)
-    kept = scratch.candidates[:count]
+    scratch = system._scratch._replace(touching=touching)
+    lam_start = system.pair_lam.copy()
+    pairs = system._pairs(lam_start.copy())
+    solved = np.zeros(rows_end, dtype=np.int64)
+    visited = np.zeros(rows_end, dtype=np.int64)
+    geometry = np.zeros((rows_end, 12))
+    solves, visits = _windows(end, end, pairs, system._configuration()._replace(axis=axis),
+                              system._bodies, system._params, scratch, solved, visited,
+                              geometry)
+    kept = visited[:visits]
     assert np.all(np.diff(kept) > 0)
     in_contact, in_reach = [], []
     for k, (i, j) in enumerate(zip(first[:rows_end], partner[:rows_end])):
@@ -532,4 +568,15 @@ def test_screen_keeps_every_pair_in_contact():
     assert set(in_contact) | set(crossing_touching) <= set(kept)
     assert set(kept) <= set(in_reach) | set(crossing_touching)
     assert len(kept) - len(crossing_touching) < len(in_reach)
-
+    assert set(solved[:solves]) == set(kept) - set(crossing_touching)
+    # The same bits as the scalar solve, and the warm starts it leaves.
+    for k, row in zip(solved[:solves], geometry[:solves]):
+        i, j = first[k], partner[k]
+        r = tuple(row[7:10])
+        alone = spheroid_contact(r, tuple(axis[i]), tuple(axis[j]),
+                                 (p.semi_major[i], p.semi_minor[i]),
+                                 (p.semi_major[j], p.semi_minor[j]), lam_start[k],
+                                 system._params.tolerance, 1.0)
+        assert np.array_equal(row[[0, 1, 2, 3, 4, 5, 6, 11]],
+                              np.array(alone[:7] + (alone[8],))), k
+        assert pairs.lam[k] == alone[7]

@@ -109,7 +109,7 @@ def test_spheroid_sample_matches_engine_pair_forces():
     np.testing.assert_array_equal(system.pair_lam, lam_before)  # measuring changes nothing
     # every pair listed as crossing two blocks: its terms are stored
     scratch = new_scratch(scene.N, npairs, np.array([0, scene.N // 2, scene.N]),
-                          np.arange(npairs), False, True)
+                          np.arange(npairs), True)
     specialise.call(cross_block_pair_forces, system._pairs(system.pair_lam.copy()),
                     system._configuration()._replace(axis=axis), system._bodies,
                     system._params, scratch, True, False)

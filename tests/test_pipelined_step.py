@@ -41,7 +41,7 @@ def _pair(scene):
 
 @pytest.mark.parametrize("scene_fields", [
     dict(alpha=1.0),
-    dict(alpha=2.0, mu=0.1),  # screened pair passes (forces.SCREEN_MIN_ALPHA)
+    dict(alpha=2.0, mu=0.1),  # slender: most listed pairs apart
     dict(alpha=1.5, integrator="verlet"),
 ], ids=["spheres", "capped screened spheroids", "spheroids, verlet"])
 def test_the_pipelined_step_is_the_block_step_bit_for_bit(small_pipeline, scene_fields):

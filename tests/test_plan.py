@@ -330,9 +330,9 @@ def test_a_scale_without_an_error_check_is_refused_in_one_line():
 
 
 def test_the_paper_scale_draws_fig_11c_from_replicas_of_N():
-    """As configured: fig 11c's scenes at N = 1024 as 11 replicas, the other
+    """As configured: fig 11c's scenes at N = 1024 as 23 replicas, the other
     figures' as 4; every replica produces a quarter of the strain (fig 11c's
-    11 x 0.25 = 2.75 in all); the extra replicas chain in their own line;
+    23 x 0.25 = 5.75 in all); the extra replicas chain in their own line;
     the phi_J scans stop at 1e-6."""
     paper = scale("paper")
     phi_J = lambda alpha: paper.configured_phi_J(alpha) or 0.675  # noqa: E731
@@ -341,7 +341,7 @@ def test_the_paper_scale_draws_fig_11c_from_replicas_of_N():
     assert {s.N for s in fig11} == {1024}
     at = lambda scenes, a, g: sorted({s.replica for s in scenes  # noqa: E731
                                       if s.alpha == a and s.gammadot == g})
-    assert at(fig11, 2.5, 1e-8) == list(range(11)) and at(fig5, 2.5, 1e-8) == list(range(4))
+    assert at(fig11, 2.5, 1e-8) == list(range(23)) and at(fig5, 2.5, 1e-8) == list(range(4))
     assert at(fig11, 1.05, 1e-8) == list(range(4))   # not one of alphas_wz
     extra = Scene(2.5, 0.675, 1e-8, N=1024, replica=9)
     assert runs.production_strain(paper, extra) == 0.25

@@ -10,7 +10,7 @@ below, with the same comparison), and rounding alone (another summation
 order) passes them (tested below too). The tolerance and its reasons:
 ``make_reference_values.RTOL``.
 
-The configurations (spheres, ``alpha = 1.02``, ``alpha = 2`` screened, each
+The configurations (spheres, ``alpha = 1.02``, ``alpha = 2``, each
 uncapped and capped, hand-placed pairs and sheared dense packings, with
 velocities, angular velocities and a Lees–Edwards offset) are stored as
 numbers; nothing is drawn at random here. If the physics or the numerics

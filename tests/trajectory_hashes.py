@@ -20,7 +20,8 @@ from engine.measure import Sampler
 BASE = dict(N=128, phi=0.66, gammadot=1e-3, seed=3)
 
 #: name: (scene fields, threads, whether to hash the measured sums too).
-#: ``alpha = 2`` is above ``forces.SCREEN_MIN_ALPHA`` (screened pair passes);
+#: ``alpha = 2`` is slender (most listed pairs apart; "screened" is from when
+#: its force pass screened its pairs first, kept as the stored hashes' key);
 #: two threads take the path of the pairs that cross thread blocks.
 VARIANTS = {
     "spheres": (dict(alpha=1.0), 1, False),
