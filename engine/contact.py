@@ -351,6 +351,8 @@ def spheroid_contact_two_steps(r, u_i, u_j, shape_i, shape_j, lam_start, toleran
     ``F >= reject_at``, or stops when the kept ``F''`` puts the step below
     ``tolerance``.
 
+    ``reject_at`` must be positive (the force pass gives 1).
+
     Tests: ``tests/test_contact.py`` (the same bits as ``spheroid_contact``
     wherever ``done``, over random pairs of every kind).
     """
@@ -394,10 +396,10 @@ def spheroid_contact_two_steps(r, u_i, u_j, shape_i, shape_j, lam_start, toleran
     early = early1 | ((not stop1) & early2)
     done = early1 | stop1 | early2 | stop2
     done = done & (rx * rx + ry * ry + rz * rz != 0.0)
-    # An early exit reports delta = sqrt(F) >= 1 with no geometry, and keeps
-    # the warm start.
-    bound = np.sqrt(f)
-    return (done, bound if early else delta, 0.0 if early else gx,
+    # An early exit reports delta = sqrt(F) (the geometry's sqrt(max(F, 0)):
+    # the same for F >= reject_at > 0) with no geometry, and keeps the warm
+    # start.
+    return (done, delta, 0.0 if early else gx,
             0.0 if early else gy, 0.0 if early else gz, 0.0 if early else arm_x,
             0.0 if early else arm_y, 0.0 if early else arm_z,
             lam_start if early else lam, 1 if first_iterate else 2)
