@@ -53,6 +53,7 @@ from .forces import (block_forces, chunk_forces, cross_block_pair_forces, sum_pa
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .records import Configuration
+from .specialise import entry_point
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
 
@@ -545,3 +546,26 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
                          params.rebuild_margin):
             return step + 1, offset, strain_since_build, True, iterations
     return max_steps, offset, strain_since_build, False, iterations
+
+
+def step_entry_point(max_steps, now, pairs, bodies, params, scratch, spheroid, capped,
+                     heun):
+    """The compiled variant of ``advance`` for these arguments
+    (``specialise.entry_point``), with the per-chunk force pass
+    ``forces.chunk_forces`` of the pipelined step loaded first.
+
+    Why: numba links a copy of every callee into the caller's machine code,
+    and when a process has loaded the callee on its own before, a call from
+    the caller runs that copy instead (the two are one symbol; the first
+    defined wins). The copies give the same bits but not the same speed:
+    the sphere ``chunk_forces`` inside ``advance`` ran the pipelined step
+    1.75x slower (148 against 85 ns per particle-step, ``N = 4096``) than
+    its own copy. A process that compiles ``advance`` compiles its callees
+    on their own first, so it ran fast, and every later run, loading
+    ``advance`` from the cache, ran slow. Loading ``chunk_forces`` first
+    makes every process run its own copy (docs/performance.md, "The cache
+    and the pipelined step"; ``tests/cache_speed_bench.py`` measures both).
+    """
+    entry_point(chunk_forces, 0, pairs, now, bodies, params, scratch, spheroid, capped)
+    return entry_point(advance, max_steps, now, pairs, bodies, params, scratch, spheroid,
+                       capped, heun)

@@ -184,11 +184,11 @@ class System:
         variant = self.variant
         remaining = int(steps)
         while remaining > 0:
+            arguments = (remaining, self._configuration(), self._pairs(), self._bodies,
+                         self._params, self._step_scratch(), variant.spheroid,
+                         variant.capped, variant.heun)
             done, self.offset, self.strain_since_build, rebuild, iterations = \
-                specialise.call(
-                    integrate.advance, remaining, self._configuration(), self._pairs(),
-                    self._bodies, self._params, self._step_scratch(), variant.spheroid,
-                    variant.capped, variant.heun)
+                integrate.step_entry_point(*arguments)(*arguments)
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if variant.heun else 1)
             self.step += done

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import engine.system as system_module
-from engine import Scene, System, neighbours
+from engine import Scene, System, forces, integrate, neighbours
 from engine.particles import Particles
 
 STATE = ("pos", "vel", "omega", "quat", "force", "torque", "partner", "pair_lam")
@@ -130,3 +130,23 @@ def test_fold_slabs_interleaves_the_two_ends():
     assert sorted(ranks) == list(range(6))
     # neighbouring slabs, the last and the first included, are at most two apart
     assert np.all(np.abs(np.diff(np.append(ranks, ranks[0]))) <= 2)
+
+
+def test_the_chunk_pass_is_loaded_before_the_step_that_calls_it(monkeypatch):
+    """``integrate.step_entry_point``: the chunk pass is compiled or loaded on
+    its own before ``advance``, so that the pipelined step runs the chunk
+    pass's own machine code whether ``advance`` came from the cache or not
+    (the copy linked into ``advance`` ran 1.75x slower for spheres;
+    tests/cache_speed_bench.py measures it)."""
+    requested = []
+    original = integrate.entry_point
+
+    def recording(kernel, *args):
+        requested.append(kernel)
+        return original(kernel, *args)
+
+    monkeypatch.setattr(integrate, "entry_point", recording)
+    system = System.create(Scene(N=64, alpha=1.0, phi=0.6, gammadot=1e-3, seed=1))
+    system.advance_steps(2)
+    assert forces.chunk_forces in requested and integrate.advance in requested
+    assert requested.index(forces.chunk_forces) < requested.index(integrate.advance)

@@ -2,13 +2,15 @@
 # Used by the run-time estimates (workflow/rules/cluster.smk) and by
 # `snakemake estimate`. Regenerate (docs/performance.md):
 #   python -m analysis engine-speed BENCH.jsonl --command ... --machine ... --out THIS
-command: 'python -m analysis engine-speed /work/notes/s21/steady.jsonl --sizes /work/notes/s21/sizes.jsonl
+command: 'python -m analysis engine-speed /work/notes/s21/steady.jsonl --sizes /work/notes/s22/sizes.jsonl
   --command for i in heun verlet; do NUMBA_NUM_THREADS=1 python -m engine bench --alpha 1.0 --alpha 1.02
   --alpha 2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --integrator $i --threads 1 --seconds 3; done > BENCH.jsonl
   (steady state: warm-up strain 0.5) --size-command for N in 1024 8192 65536; do NUMBA_NUM_THREADS=1 python
-  -m engine bench --N $N --alpha 1.0 --alpha 1.02 --phi 0.652 --gammadot 1e-4 --warmup-strain 0.01 --threads
-  1 --seconds 3; done > SIZES.jsonl --machine AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread,
-  numba 0.68.1, windowed spheroid solve --out ... (1 more arguments)'
+  -m engine bench --N $N --alpha 1.0 --alpha 1.02 --alpha 2.0 --phi 0.652 --gammadot 1e-4 --warmup-strain
+  0.01 --threads 1 --seconds 3; done > SIZES.jsonl (2026-12-24, with the chunk pass loaded before the
+  step: integrate.step_entry_point; the alpha = 2.0 lines left out, below its jamming density at large
+  N) --machine AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid
+  solve --out ... (1 more arguments)'
 machine: AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid solve
 context:
   phi: 0.652
@@ -17,8 +19,10 @@ context:
   threads: 1
   numba_version: 0.68.1
   warmup_strain: 0.5
-size_command: for N in 1024 8192 65536; do NUMBA_NUM_THREADS=1 python -m engine bench --N $N --alpha 1.0
-  --alpha 1.02 --phi 0.652 --gammadot 1e-4 --warmup-strain 0.01 --threads 1 --seconds 3; done > SIZES.jsonl
+size_command: 'for N in 1024 8192 65536; do NUMBA_NUM_THREADS=1 python -m engine bench --N $N --alpha
+  1.0 --alpha 1.02 --alpha 2.0 --phi 0.652 --gammadot 1e-4 --warmup-strain 0.01 --threads 1 --seconds
+  3; done > SIZES.jsonl (2026-12-24, with the chunk pass loaded before the step: integrate.step_entry_point;
+  the alpha = 2.0 lines left out, below its jamming density at large N)'
 size_context:
   phi: 0.652
   gammadot: 0.0001
@@ -54,27 +58,27 @@ speeds:
 - alpha: 1.0
   integrator: heun
   N: 8192
-  particle_steps_per_second: 4557000.0
-  size_bench_speed: 4521000.0
-  size_ratio: 0.5714
+  particle_steps_per_second: 7130000.0
+  size_bench_speed: 9610000.0
+  size_ratio: 0.894
 - alpha: 1.0
   integrator: heun
   N: 65536
-  particle_steps_per_second: 3608000.0
-  size_bench_speed: 3579000.0
-  size_ratio: 0.4524
+  particle_steps_per_second: 4363000.0
+  size_bench_speed: 5881000.0
+  size_ratio: 0.5471
 - alpha: 1.02
   integrator: heun
   N: 8192
-  particle_steps_per_second: 2633000.0
-  size_bench_speed: 2690000.0
-  size_ratio: 0.9704
+  particle_steps_per_second: 2661000.0
+  size_bench_speed: 3750000.0
+  size_ratio: 0.9807
 - alpha: 1.02
   integrator: heun
   N: 65536
-  particle_steps_per_second: 1632000.0
-  size_bench_speed: 1667000.0
-  size_ratio: 0.6013
+  particle_steps_per_second: 2090000.0
+  size_bench_speed: 2946000.0
+  size_ratio: 0.7704
 thread_command: 'python -m analysis thread-speedup /work/notes/s21/threads.jsonl --speed-file workflow/engine_speed.yaml
   --machine AMD EPYC Zen 4 (2 vCPUs, KVM; 2-thread speed varies with the host''s phases: docs/performance.md),
   numba 0.68.1, threading layer omp; three rounds of 1 then 2 threads, mean of each --command for r in
