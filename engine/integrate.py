@@ -53,9 +53,9 @@ from .forces import (block_forces, chunk_forces, cross_block_pair_forces, sum_pa
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .records import Configuration
-from .specialise import entry_point
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
+from .specialise import entry_point
 
 
 @kernel(inline="always")
