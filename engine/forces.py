@@ -297,6 +297,10 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
 #: L1 cache.
 PAIR_WINDOW = 64
 
+#: Pairs a sphere pass takes at a time when ``scratch.sphere_windows``
+#: (``own_sphere_pairs``): 8 kB of separations, which stay in the L1 cache.
+SPHERE_WINDOW = 256
+
 #: Rows of a window beyond those the solve reads (``contact.WINDOW_*``):
 #: the image count ``image_y`` of ``box.minimum_image``.
 _WINDOW_IMAGE_Y = WINDOW_INPUT_ROWS
@@ -467,6 +471,93 @@ def own_spheroid_pairs(start, end, block_end, pairs, config, bodies, params, scr
     return iterations_total
 
 
+@kernel(inline="always")
+def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scratch,
+                     capped):
+    """The pair pass of ``block_forces`` and ``chunk_forces`` for spheres
+    when ``scratch.sphere_windows`` (arguments as in ``own_spheroid_pairs``),
+    ``SPHERE_WINDOW`` pairs at a time in two loops: the cheap test of every
+    pair (``pair_separation``), without a branch, lists the pairs to visit
+    (own pairs that may touch, with their separation and image, and
+    crossing ones in contact, ``scratch.touching``); then the listed pairs
+    are added in increasing order, own ones by the closed form
+    (``contact.sphere_contact``) from the stored separation, crossing ones
+    by their stored terms. The same sums, bit for bit, as the pass pair by
+    pair. Returns 0 (no solver iterations).
+
+    Why: in the pass pair by pair, the branch on whether a pair is near
+    waits for the partner's position, and it is a coin toss. When that load
+    misses the cache, a mispredicted branch throws away the work begun past
+    it, so the misses of successive pairs come one after the other; the
+    branch-free test has the loads of many pairs in flight at once. With a
+    step's data in the L2 cache the extra loop costs more than it saves
+    (``system.SPHERE_WINDOW_MIN_N``; docs/performance.md, "Spheres in
+    windows"). The additions are written out, not ``add_contact_terms``:
+    for spheres the helper made numba's code for such a loop much slower
+    (docs/performance.md, "Large N")."""
+    first, partner, touching = pairs.first, pairs.partner, scratch.touching
+    pair_force, pair_torque_i = scratch.pair_force, scratch.pair_torque_i
+    force, torque, vel, omega = config.force, config.torque, config.vel, config.omega
+    pos, axis, offset = config.pos, config.axis, config.offset
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    box_length = params.box_length
+    shear_velocity = params.gammadot * params.box_length
+    # rows: the separation r_j - r_i, then image_y
+    separation = np.empty((4, SPHERE_WINDOW))
+    visit = np.empty(SPHERE_WINDOW, dtype=np.int64)
+    rows_end = pairs.row_start[end]
+    for window_start in range(pairs.row_start[start], rows_end, SPHERE_WINDOW):
+        visits = 0
+        for k in range(window_start, min(window_start + SPHERE_WINDOW, rows_end)):
+            own = partner[k] < block_end
+            rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis,
+                                                        semi_major, semi_minor,
+                                                        box_length, offset, False)
+            # Written at the next free column whatever the test says; kept
+            # (the column advances) for a pair to visit.
+            separation[0, visits] = rx
+            separation[1, visits] = ry
+            separation[2, visits] = rz
+            separation[3, visits] = image_y
+            visit[visits] = k
+            visits += (own & near) | ((not own) & touching[k])
+        for m in range(visits):
+            k = visit[m]
+            i = first[k]
+            j = partner[k]
+            if j >= block_end:
+                force[i, 0] += pair_force[k, 0]
+                force[i, 1] += pair_force[k, 1]
+                force[i, 2] += pair_force[k, 2]
+                torque[i, 0] += pair_torque_i[k, 0]
+                torque[i, 1] += pair_torque_i[k, 1]
+                torque[i, 2] += pair_torque_i[k, 2]
+                continue
+            rx = separation[0, m]
+            ry = separation[1, m]
+            rz = separation[2, m]
+            delta, gx, gy, gz, ax, ay, az = sphere_contact((rx, ry, rz), semi_major[i],
+                                                           semi_major[j])
+            if delta < 1.0:
+                geometry = (delta, gx, gy, gz, ax, ay, az, rx, ry, rz,
+                            separation[3, m], 0)
+                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
+                    i, j, geometry, vel, omega, shear_velocity, params, capped)
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                torque[i, 0] += tix
+                torque[i, 1] += tiy
+                torque[i, 2] += tiz
+                torque[j, 0] += tjx
+                torque[j, 1] += tjy
+                torque[j, 2] += tjz
+    return 0
+
+
 @kernel(noinline=True, error_model="numpy")
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
@@ -510,6 +601,9 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
     if spheroid:
         return own_spheroid_pairs(start, end, end, pairs, config, bodies, params, scratch,
                                   capped)
+    if scratch.sphere_windows:
+        return own_sphere_pairs(start, end, end, pairs, config, bodies, params, scratch,
+                                capped)
     shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
     for k in range(pairs.row_start[start], pairs.row_start[end]):
@@ -558,6 +652,9 @@ def chunk_forces(chunk, pairs, config, bodies, params, scratch, spheroid, capped
     if spheroid:
         return own_spheroid_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
                                   scratch, capped)
+    if scratch.sphere_windows:
+        return own_sphere_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
+                                scratch, capped)
     shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
     for k in range(pairs.row_start[start], pairs.row_start[end]):

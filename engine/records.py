@@ -68,9 +68,10 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: thread, int64 ``(blocks + 1,)``), or, when ``lag >= 0``, into the chunks
 #: of the pipelined step (one thread: ``engine.integrate``, whose second pass
 #: over chunk ``c`` follows its first pass over chunk ``c + lag``; ``lag`` is
-#: -1 for blocks), the ``crossing`` pairs between blocks
-#: (int64, ascending), ``touching`` (bool ``(P,)``: the crossing pair is in
-#: contact), the stored terms of the crossing pairs, each
+#: -1 for blocks), ``sphere_windows`` (bool: a sphere pass takes its pairs in
+#: windows, ``forces.own_sphere_pairs``, not one by one), the ``crossing``
+#: pairs between blocks (int64, ascending), ``touching`` (bool ``(P,)``: the
+#: crossing pair is in contact), the stored terms of the crossing pairs, each
 #: ``(P, 3)``: ``pair_force`` (on ``first``), ``pair_torque_i`` and
 #: ``pair_torque_j``; and ``block_displacement`` (``(blocks,)``: each
 #: block's largest squared non-affine displacement). The integrator
@@ -82,18 +83,19 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: ``dw~/dt`` at the start, ``quat_rate`` (``(N, 4)``) ``dq/dt`` at the start
 #: (Heun), ``spin_end`` the Euler prediction of ``w~`` at the end of the step.
 Scratch = namedtuple(
-    "Scratch", "bounds lag crossing touching pair_force pair_torque_i "
-               "pair_torque_j block_displacement pos_p vel_p omega_p quat_p axis_p "
+    "Scratch", "bounds lag sphere_windows crossing touching pair_force "
+               "pair_torque_i pair_torque_j block_displacement pos_p vel_p omega_p quat_p axis_p "
                "force_p torque_p spin spin_rate quat_rate spin_end")
 
 
 def new_scratch(n, pair_count, bounds, crossing, spheroid):
     """Zeroed ``Scratch`` for ``n`` particles and ``pair_count`` listed
     pairs, the block plan ``(bounds, crossing)`` (``forces.block_plan``;
-    ``lag = -1``), body rates only for a ``spheroid`` scene."""
+    ``lag = -1``; pairs one by one), body rates only for a ``spheroid``
+    scene."""
     bodies = n if spheroid else 0
     return Scratch(
-        bounds=bounds, lag=-1, crossing=crossing,
+        bounds=bounds, lag=-1, sphere_windows=False, crossing=crossing,
         touching=np.zeros(pair_count, dtype=np.bool_),
         pair_force=np.zeros((pair_count, 3)), pair_torque_i=np.zeros((pair_count, 3)),
         pair_torque_j=np.zeros((pair_count, 3)),

@@ -43,6 +43,12 @@ RENUMBER_MIN_N = 4096
 PIPELINE_MIN_N = RENUMBER_MIN_N
 PIPELINE_CHUNK = 512
 
+#: Particles from which a sphere force pass takes its pairs in windows, the
+#: cheap test of every pair first, without a branch (``forces.own_sphere_pairs``):
+#: it pays once a partner's data are often out of the core's L2 cache; below,
+#: the pass pair by pair is faster (docs/performance.md, "Spheres in windows").
+SPHERE_WINDOW_MIN_N = 8192
+
 #: Largest non-affine displacement per step, as a fraction of the smallest
 #: semi-axis, before a run is stopped as unstable (see ``_check_stable``).
 MAX_STEP_FRACTION = 0.25
@@ -124,6 +130,9 @@ class System:
         self.renumberings = 0
         #: Whether a step on one thread runs pipelined (``_step_scratch``).
         self.pipelines = n >= PIPELINE_MIN_N
+        #: Whether a sphere force pass takes its pairs in windows (the same
+        #: bits as one by one).
+        self.sphere_windows = n >= SPHERE_WINDOW_MIN_N
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -298,12 +307,14 @@ class System:
         sum for the current number of numba threads (``forces.block_plan``),
         made once per neighbour list."""
         blocks = min(numba.get_num_threads(), self.scene.N)
-        scratch = self._block_scratch.get(blocks)
+        key = (blocks, self.sphere_windows)
+        scratch = self._block_scratch.get(key)
         if scratch is None:
             bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks)
             scratch = self._scratch._replace(bounds=bounds, crossing=crossing,
+                                             sphere_windows=self.sphere_windows,
                                              block_displacement=np.zeros(blocks))
-            self._block_scratch[blocks] = scratch
+            self._block_scratch[key] = scratch
         return scratch
 
     def _step_scratch(self):
@@ -315,7 +326,8 @@ class System:
         list."""
         if not self.pipelines or numba.get_num_threads() > 1:
             return self._thread_scratch()
-        scratch = self._block_scratch.get("pipelined")
+        key = ("pipelined", self.sphere_windows)
+        scratch = self._block_scratch.get(key)
         if scratch is None:
             n = self.scene.N
             bounds = np.append(np.arange(0, n, PIPELINE_CHUNK), n).astype(np.int64)
@@ -324,9 +336,10 @@ class System:
                 lag = int((self.partner // PIPELINE_CHUNK
                            - self._first // PIPELINE_CHUNK).max())
             scratch = self._scratch._replace(
-                bounds=bounds, lag=lag, crossing=np.zeros(0, dtype=np.int64),
+                bounds=bounds, lag=lag, sphere_windows=self.sphere_windows,
+                crossing=np.zeros(0, dtype=np.int64),
                 block_displacement=np.zeros(bounds.shape[0] - 1))
-            self._block_scratch["pipelined"] = scratch
+            self._block_scratch[key] = scratch
         return scratch
 
     def evaluate_forces(self):

@@ -101,6 +101,37 @@ def test_one_thread_pipelined_and_two_threads_on_blocks_agree(small_pipeline):
         assert np.array_equal(getattr(one, name), getattr(two, name)), name
 
 
+@pytest.mark.parametrize("threads, pipelined", [(1, True), (1, False), (2, False)],
+                         ids=["pipelined", "one block", "two blocks"])
+@pytest.mark.parametrize("mu", [np.inf, 0.1], ids=["uncapped", "capped"])
+def test_spheres_in_windows_are_the_pass_pair_by_pair_bit_for_bit(small_pipeline, threads,
+                                                                  pipelined, mu):
+    """Large sphere systems take their pairs in windows, the cheap test of
+    every pair first (``forces.own_sphere_pairs``): the same sums in the same
+    order as the pass pair by pair, in the chunks of the pipelined step and
+    in thread blocks with their crossing pairs."""
+    scene = Scene(N=1536, phi=0.63, gammadot=1e-2, seed=8, mu=mu)
+    windowed, single = _pair(scene)
+    windowed.pipelines = single.pipelines = pipelined
+    windowed.sphere_windows, single.sphere_windows = True, False
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        assert windowed._step_scratch().sphere_windows
+        assert not single._step_scratch().sphere_windows
+        assert (windowed._step_scratch().lag >= 0) == pipelined
+        if threads > 1:
+            assert windowed._step_scratch().crossing.shape[0] > 0
+        windowed.advance_strain(0.1)
+        single.advance_strain(0.1)
+    finally:
+        numba.set_num_threads(previous)
+    assert windowed.neighbour_rebuilds >= 1  # the flag survives a new list
+    for name in STATE:
+        assert np.array_equal(getattr(windowed, name), getattr(single, name)), name
+    assert windowed.elastic_energy()[1] > 0
+
+
 def test_the_folded_order_keeps_pairs_across_the_boundaries_close():
     """In the plain order the pairs across the ``y`` boundary join numbers
     about ``N`` apart; folded, every pair joins numbers at most about two

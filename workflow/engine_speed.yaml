@@ -2,16 +2,18 @@
 # Used by the run-time estimates (workflow/rules/cluster.smk) and by
 # `snakemake estimate`. Regenerate (docs/performance.md):
 #   python -m analysis engine-speed BENCH.jsonl --command ... --machine ... --out THIS
-command: 'python -m analysis engine-speed /work/notes/s21/steady.jsonl --sizes /work/notes/s22/sizes.jsonl
+command: 'python -m analysis engine-speed /work/notes/s21/steady.jsonl --sizes /work/notes/s23/sizes.jsonl
   --command for i in heun verlet; do NUMBA_NUM_THREADS=1 python -m engine bench --alpha 1.0 --alpha 1.02
   --alpha 2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --integrator $i --threads 1 --seconds 3; done > BENCH.jsonl
   (steady state: warm-up strain 0.5) --size-command for N in 1024 8192 65536; do NUMBA_NUM_THREADS=1 python
   -m engine bench --N $N --alpha 1.0 --alpha 1.02 --alpha 2.0 --phi 0.652 --gammadot 1e-4 --warmup-strain
-  0.01 --threads 1 --seconds 3; done > SIZES.jsonl (2026-12-24, with the chunk pass loaded before the
-  step: integrate.step_entry_point; the alpha = 2.0 lines left out, below its jamming density at large
-  N) --machine AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid
-  solve --out ... (1 more arguments)'
-machine: AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid solve
+  0.01 --threads 1 --seconds 3; done > SIZES.jsonl (alpha = 1.02: 2026-12-24, with the chunk pass loaded
+  before the step; alpha = 1.0: measured again 2026-12-24 with the sphere pass in windows from N = 8192,
+  --alpha 1.0 only; the alpha = 2.0 lines left out, below its jamming density at large N) --machine AMD
+  EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid solve, sphere
+  windows from N = 8192 --out ... (1 more arguments)'
+machine: AMD EPYC Zen 4 (2 vCPUs, KVM, L2 1 MiB per core), 1 thread, numba 0.68.1, windowed spheroid solve,
+  sphere windows from N = 8192
 context:
   phi: 0.652
   gammadot: 0.0001
@@ -21,8 +23,9 @@ context:
   warmup_strain: 0.5
 size_command: 'for N in 1024 8192 65536; do NUMBA_NUM_THREADS=1 python -m engine bench --N $N --alpha
   1.0 --alpha 1.02 --alpha 2.0 --phi 0.652 --gammadot 1e-4 --warmup-strain 0.01 --threads 1 --seconds
-  3; done > SIZES.jsonl (2026-12-24, with the chunk pass loaded before the step: integrate.step_entry_point;
-  the alpha = 2.0 lines left out, below its jamming density at large N)'
+  3; done > SIZES.jsonl (alpha = 1.02: 2026-12-24, with the chunk pass loaded before the step; alpha =
+  1.0: measured again 2026-12-24 with the sphere pass in windows from N = 8192, --alpha 1.0 only; the
+  alpha = 2.0 lines left out, below its jamming density at large N)'
 size_context:
   phi: 0.652
   gammadot: 0.0001
@@ -58,15 +61,15 @@ speeds:
 - alpha: 1.0
   integrator: heun
   N: 8192
-  particle_steps_per_second: 7130000.0
-  size_bench_speed: 9610000.0
-  size_ratio: 0.894
+  particle_steps_per_second: 7215000.0
+  size_bench_speed: 8233000.0
+  size_ratio: 0.9047
 - alpha: 1.0
   integrator: heun
   N: 65536
-  particle_steps_per_second: 4363000.0
-  size_bench_speed: 5881000.0
-  size_ratio: 0.5471
+  particle_steps_per_second: 5345000.0
+  size_bench_speed: 6100000.0
+  size_ratio: 0.6703
 - alpha: 1.02
   integrator: heun
   N: 8192
