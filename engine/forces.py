@@ -492,9 +492,12 @@ def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scrat
     branch-free test has the loads of many pairs in flight at once. With a
     step's data in the L2 cache the extra loop costs more than it saves
     (``system.SPHERE_WINDOW_MIN_N``; docs/performance.md, "Spheres in
-    windows"). The additions are written out, not ``add_contact_terms``:
-    for spheres the helper made numba's code for such a loop much slower
-    (docs/performance.md, "Large N")."""
+    windows"). Here a contact's additions may go through
+    ``add_contact_terms`` (measured: no slower), unlike in ``chunk_forces``'s
+    pass pair by pair; the stored terms of a crossing pair may not: the same
+    six additions in an inline helper, as in ``own_spheroid_pairs``, took
+    the whole gain away (``N = 65536``, one thread, where no pair crosses:
+    1.00 and 0.99 against 1.24 for the tree before, tests/tree_ab_bench.py)."""
     first, partner, touching = pairs.first, pairs.partner, scratch.touching
     pair_force, pair_torque_i = scratch.pair_force, scratch.pair_torque_i
     force, torque, vel, omega = config.force, config.torque, config.vel, config.omega
@@ -541,20 +544,9 @@ def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scrat
             if delta < 1.0:
                 geometry = (delta, gx, gy, gz, ax, ay, az, rx, ry, rz,
                             separation[3, m], 0)
-                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                    i, j, geometry, vel, omega, shear_velocity, params, capped)
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                force[j, 2] -= fz
-                torque[i, 0] += tix
-                torque[i, 1] += tiy
-                torque[i, 2] += tiz
-                torque[j, 0] += tjx
-                torque[j, 1] += tjy
-                torque[j, 2] += tjz
+                add_contact_terms(i, j, contact_force_torques(
+                    i, j, geometry, vel, omega, shear_velocity, params, capped), force,
+                    torque)
     return 0
 
 
