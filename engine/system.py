@@ -43,6 +43,11 @@ RENUMBER_MIN_N = 4096
 PIPELINE_MIN_N = RENUMBER_MIN_N
 PIPELINE_CHUNK = 512
 
+#: The same for spheroids, whose step is mostly the contact solve: their
+#: block step is the faster up to ``N = 16384`` (by about 5 %), the pipelined
+#: one from 32768 (by about 13 %; docs/performance.md, "The pipelined step").
+SPHEROID_PIPELINE_MIN_N = 32768
+
 #: Particles from which a sphere force pass takes its pairs in windows, the
 #: cheap test of every pair first, without a branch (``forces.own_sphere_pairs``):
 #: it pays once a partner's data are often out of the core's L2 cache; below,
@@ -129,7 +134,8 @@ class System:
         self.renumbers = n >= RENUMBER_MIN_N
         self.renumberings = 0
         #: Whether a step on one thread runs pipelined (``_step_scratch``).
-        self.pipelines = n >= PIPELINE_MIN_N
+        self.pipelines = n >= (SPHEROID_PIPELINE_MIN_N if self.variant.spheroid
+                               else PIPELINE_MIN_N)
         #: Whether a sphere force pass takes its pairs in windows (the same
         #: bits as one by one).
         self.sphere_windows = n >= SPHERE_WINDOW_MIN_N
@@ -319,7 +325,8 @@ class System:
 
     def _step_scratch(self):
         """The ``records.Scratch`` of ``integrate.advance``: on one thread
-        from ``PIPELINE_MIN_N`` particles on, the plan of the pipelined step
+        from ``PIPELINE_MIN_N`` particles on (spheroids:
+        ``SPHEROID_PIPELINE_MIN_N``), the plan of the pipelined step
         (chunks of ``PIPELINE_CHUNK`` numbers, ``lag`` the most chunks by
         which a listed pair's second member lies ahead of its first), else
         the block plan of ``_thread_scratch``. Made once per neighbour

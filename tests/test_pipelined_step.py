@@ -26,6 +26,7 @@ def small_pipeline(monkeypatch):
     """Renumbering and the pipeline from one particle on, chunks of 64."""
     monkeypatch.setattr(system_module, "RENUMBER_MIN_N", 1)
     monkeypatch.setattr(system_module, "PIPELINE_MIN_N", 1)
+    monkeypatch.setattr(system_module, "SPHEROID_PIPELINE_MIN_N", 1)
     monkeypatch.setattr(system_module, "PIPELINE_CHUNK", 64)
 
 
