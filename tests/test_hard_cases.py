@@ -134,6 +134,11 @@ def hard_pairs():
     return pairs
 
 
+#: How close to 1, in ulps, a reference ``delta`` may be for the side of
+#: ``delta = 1`` to be left open (``check_against_mpmath``).
+TANGENT_ULPS = 8
+
+
 def check_against_mpmath(pair, case):
     """The engine's contact against the 40-digit reference (criteria in
     ``test_contact_matches_high_precision_reference``); records the errors."""
@@ -159,8 +164,12 @@ def check_against_mpmath(pair, case):
     assert point_error <= GEOMETRY_RTOL, context
     assert normal_error <= GEOMETRY_RTOL, context
     assert slope <= abs(mp["d2f"]) * LAM_ATOL, context
-    # nearly tangent pairs: on the right side of delta = 1
-    assert (delta < 1.0) == (mp["delta"] < 1.0), context
+    # nearly tangent pairs: on the right side of delta = 1, unless the
+    # reference lies within a few ulps of 1 (a tangent pair, which the
+    # property test can draw: there the rounding of the double-precision
+    # inputs alone decides the side)
+    if abs(mp["delta"] - 1.0) > TANGENT_ULPS * np.finfo(float).eps:
+        assert (delta < 1.0) == (mp["delta"] < 1.0), context
     assert iterations < MAX_NEWTON_ITERATIONS, context
 
 
