@@ -228,7 +228,7 @@ def block_plan(first, partner, n, blocks):
 
 
 @kernel(error_model="numpy")
-def _crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
+def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
     """``cross_block_pair_forces`` for share ``share`` of the ``shares``
     (one per block of ``scratch.bounds``): the runs ``share, share + shares,
     ...`` of ``PAIR_RUN`` consecutive entries of ``scratch.crossing`` (a serial
@@ -287,7 +287,7 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
     iterations = 0
     for task in nb.prange(scratch.bounds.shape[0] - 1):
         share = np.uint64(task)  # one compiled callee (see sum_pair_forces)
-        iterations += _crossing_pair_share(share, pairs, config, bodies, params, scratch,
+        iterations += crossing_pair_share(share, pairs, config, bodies, params, scratch,
                                            spheroid, capped)
     return iterations
 

@@ -24,12 +24,15 @@ Two schemes, chosen per scene:
   ``v + dt F/m`` (and likewise for rotation), and orientations advance by the
   exact rotation with the mid-step angular velocity.
 
-Each step is a few parallel loops over the thread blocks of the force sum
-(``engine.forces``): a block's pass finishes the forces of its particles, and
-the same task then moves those particles (and updates their symmetry axes and
-largest non-affine displacement), so a Heun step costs two parallel loops, or
-four when several threads also need the pairs that cross blocks, instead of
-six to eight with one loop per stage. Verlet's step costs two or three.
+On several threads the particles are cut into thread blocks of the force
+sum (``engine.forces``): a block's pass finishes the forces of its
+particles, and the same task then moves those particles (and updates their
+symmetry axes and largest non-affine displacement). All steps of a call run
+in one parallel loop, one task per block, whose tasks wait for one another
+at a barrier (``engine.barrier``) between the stages that need each other's
+results: four a Heun step, three a Verlet step (``team_task``). Without a
+team (a threading layer that may run two tasks on one thread) each stage
+is a parallel loop of its own: a Heun step is four, Verlet's three.
 
 A large system on one thread instead runs the pipelined step
 (``scratch.lag >= 0``): the particles are cut into chunks of consecutive
@@ -47,9 +50,10 @@ import numba as nb
 import numpy as np
 from numba import literally
 
+from .barrier import barrier, rendezvous
 from .box import advance_offset
-from .forces import (block_forces, chunk_forces, cross_block_pair_forces, sum_pair_forces,
-                     zero_totals)
+from .forces import (block_forces, chunk_forces, cross_block_pair_forces,
+                     crossing_pair_share, sum_pair_forces, zero_totals)
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .records import Configuration
@@ -340,7 +344,7 @@ def verlet_second_half(block, now, bodies, params, scratch, spheroid):
 
 # -- The parallel loops of a step: one task per block -----------------------------
 #
-# All four are one kernel, ``_block_pass``, told by ``stage`` which loop to
+# All of them are one kernel, ``_block_pass``, told by ``stage`` which loop to
 # run: numba compiles each parallel loop into three libraries of its own (the
 # loop body, its gufunc wrapper and the thread launcher), each holding a copy
 # of the force pass ``block_forces`` that LLVM optimises and translates to
@@ -358,16 +362,135 @@ VERLET_DRIFT = 2
 #: Velocity Verlet, second half: each block's forces at the new positions with
 #: the predicted velocities (``predicted``), then its second half kick.
 FORCES_THEN_KICK = 3
+#: Every step of the call as a team (``team_task``), Heun or Verlet.
+TEAM_HEUN_STEPS = 4
+TEAM_VERLET_STEPS = 5
+
+#: Words of ``Scratch.team`` (``records.TEAM_WORDS``): the barrier counter
+#: (negative after a team failed to meet), and, written by the first task,
+#: the steps done and whether the list must be rebuilt.
+TEAM_COUNTER = 0
+TEAM_STEPS = 8
+TEAM_REBUILD = 9
+
+
+@kernel(inline="always")
+def step_configurations(now, scratch, offset, strain, offset_next, strain_next, heun):
+    """The two configurations of a step from ``offset``/``strain`` (the
+    arrays of ``now``, a ``records.Configuration``): the start, and the
+    second one, whose arrays are ``scratch``'s (Heun: the predicted state)
+    or, for Verlet, the new positions with the predicted velocities, the
+    forces going into the arrays the next step starts from."""
+    start = Configuration(now.pos, now.vel, now.omega, now.quat, now.axis, now.force,
+                          now.torque, offset, strain)
+    if heun:
+        second = Configuration(scratch.pos_p, scratch.vel_p, scratch.omega_p,
+                               scratch.quat_p, scratch.axis_p, scratch.force_p,
+                               scratch.torque_p, offset_next, strain_next)
+    else:
+        second = Configuration(now.pos, scratch.vel_p, scratch.omega_p, now.quat, now.axis,
+                               now.force, now.torque, offset_next, strain_next)
+    return start, second
+
+
+@kernel(noinline=True, error_model="numpy")
+def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, spheroid,
+              capped):
+    """Block ``task``'s part of up to ``max_steps`` steps from ``now``, run by
+    one task of a team (one per block of ``scratch.bounds``, all at once)
+    that meets at a barrier (``engine.barrier``) wherever a stage needs what
+    another block wrote: the same stages as the step of parallel loops in
+    ``advance``, in the same order, so the same bits. Heun::
+
+        crossing pairs at the start | own pairs, predictor | crossing pairs
+        at the predicted state | own pairs, corrector |
+
+    (``|`` a barrier; the first and third only where pairs cross blocks).
+    Verlet: ``drift | crossing pairs | own pairs, kick |``. Every task reads
+    the blocks' displacements after the barrier that follows their writes,
+    and the next write comes after another barrier, so all tasks stop at the
+    same step when the list must be rebuilt; the first task writes the steps
+    done and the rebuild flag to ``scratch.team``. Returns this task's
+    solver iterations (0, with the counter poisoned, if the team never met:
+    then no step was taken)."""
+    team = scratch.team
+    tasks = scratch.bounds.shape[0] - 1
+    if not rendezvous(team, tasks):
+        return 0
+    arrivals = tasks
+    crossed = scratch.crossing.shape[0] > 0
+    block_displacement = scratch.block_displacement
+    largest_reach = 2.0 * bodies.semi_major.max()
+    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
+    offset = now.offset
+    strain_since_build = now.strain
+    iterations = 0
+    steps_done = max_steps
+    rebuild = False
+    for step in range(max_steps):
+        offset_next = advance_offset(offset, gammadot, box_length, dt)
+        strain_next = strain_since_build + gammadot * dt
+        start, second = step_configurations(now, scratch, offset, strain_since_build,
+                                            offset_next, strain_next, heun)
+        if heun:
+            if crossed:
+                iterations += crossing_pair_share(task, pairs, start, bodies, params,
+                                                   scratch, spheroid, capped)
+                arrivals += tasks
+                barrier(team, arrivals)
+            iterations += block_forces(task, pairs, start, bodies, params, scratch,
+                                       spheroid, capped)
+            heun_predict(task, start, second, bodies, params, scratch, spheroid)
+            arrivals += tasks
+            barrier(team, arrivals)
+        else:
+            verlet_first_half(task, start, second, bodies, params, scratch,
+                              pairs.build_pos, spheroid)
+            arrivals += tasks
+            barrier(team, arrivals)
+            displacement = np.sqrt(block_displacement.max())
+        if crossed:
+            iterations += crossing_pair_share(task, pairs, second, bodies, params,
+                                               scratch, spheroid, capped)
+            arrivals += tasks
+            barrier(team, arrivals)
+        iterations += block_forces(task, pairs, second, bodies, params, scratch, spheroid,
+                                   capped)
+        if heun:
+            heun_correct(task, start, second, bodies, params, scratch, pairs.build_pos,
+                         spheroid)
+        else:
+            verlet_second_half(task, start, bodies, params, scratch, spheroid)
+        arrivals += tasks
+        barrier(team, arrivals)
+        if heun:
+            displacement = np.sqrt(block_displacement.max())
+        offset = offset_next
+        strain_since_build = strain_next
+        if needs_rebuild(displacement, strain_since_build, largest_reach, params.skin,
+                         params.rebuild_margin):
+            steps_done = step + 1
+            rebuild = True
+            break
+    if task == 0:
+        team[TEAM_STEPS] = steps_done
+        team[TEAM_REBUILD] = rebuild
+    return iterations
 
 
 @kernel(parallel=True)
-def _block_pass(stage, pairs, now, predicted, bodies, params, scratch, spheroid, capped):
+def _block_pass(stage, max_steps, pairs, now, predicted, bodies, params, scratch, spheroid,
+                capped):
     """One parallel loop of a step (``stage``, above), one task per block of
-    ``scratch.bounds``. Returns solver iterations."""
+    ``scratch.bounds``; for a team stage, every step of the call
+    (``max_steps`` at most). Returns solver iterations."""
     iterations = 0
     for task in nb.prange(scratch.bounds.shape[0] - 1):
         block = np.uint64(task)  # one compiled callee (see forces.sum_pair_forces)
-        if stage == VERLET_DRIFT:
+        if stage >= TEAM_HEUN_STEPS:
+            iterations += team_task(block, max_steps, pairs, now, bodies, params, scratch,
+                                    stage == TEAM_HEUN_STEPS, spheroid, capped)
+        elif stage == VERLET_DRIFT:
             verlet_first_half(block, now, predicted, bodies, params, scratch,
                               pairs.build_pos, spheroid)
         elif stage == FORCES_THEN_PREDICT:
@@ -473,7 +596,12 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     configuration lives in ``scratch`` (``records.Scratch``).
 
     With ``scratch.lag >= 0`` each step is the pipelined step over the chunks
-    ``scratch.bounds`` instead (one thread; see above).
+    ``scratch.bounds`` instead (one thread; see above). With a ``scratch.team``
+    (several blocks), all steps of the call are one parallel loop whose
+    tasks meet at barriers (``team_task``); if its tasks do not all start
+    together, the steps are taken with one parallel loop per stage, as
+    without a team, and the counter ``team[TEAM_COUNTER]`` is left negative
+    for the caller to see.
 
     Returns ``(steps_done, offset, strain_since_build, rebuild_needed,
     solver_iterations)``.
@@ -482,32 +610,36 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     scene runs a kernel that contains only the effects it calls for.
     """
     spheroid, capped, heun = literally(spheroid), literally(capped), literally(heun)
-    pos, vel, omega, quat, axis = now.pos, now.vel, now.omega, now.quat, now.axis
-    force, torque = now.force, now.torque
     offset = now.offset
     strain_since_build = now.strain
     block_displacement = scratch.block_displacement
     largest_reach = 2.0 * bodies.semi_major.max()
     iterations = 0
     if spheroid:
-        symmetry_axes(quat, axis)  # later kept up to date by the step
+        symmetry_axes(now.quat, now.axis)  # later kept up to date by the step
+    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
+    if scratch.team.shape[0] > 0:
+        team = scratch.team
+        team[TEAM_COUNTER] = 0
+        stage = np.int64(TEAM_HEUN_STEPS if heun else TEAM_VERLET_STEPS)
+        iterations = _block_pass(stage, max_steps, pairs, now, now, bodies, params, scratch,
+                                 spheroid, capped)
+        if team[TEAM_COUNTER] >= 0:
+            steps_done = team[TEAM_STEPS]
+            # the team's own sums, repeated: the same offset and strain bits
+            for _ in range(steps_done):
+                offset = advance_offset(offset, gammadot, box_length, dt)
+                strain_since_build = strain_since_build + gammadot * dt
+            return (steps_done, offset, strain_since_build, team[TEAM_REBUILD] != 0,
+                    iterations)
+        # the team did not meet (no step taken): one parallel loop per stage
     crossed = scratch.crossing.shape[0] > 0
     pipelined = scratch.lag >= 0
-    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
     for step in range(max_steps):
         offset_next = advance_offset(offset, gammadot, box_length, dt)
         strain_next = strain_since_build + gammadot * dt
-        start = Configuration(pos, vel, omega, quat, axis, force, torque, offset,
-                              strain_since_build)
-        if heun:
-            second = Configuration(scratch.pos_p, scratch.vel_p, scratch.omega_p,
-                                   scratch.quat_p, scratch.axis_p, scratch.force_p,
-                                   scratch.torque_p, offset_next, strain_next)
-        else:
-            # The forces at the end of the step: new positions, predicted
-            # velocities, into the arrays the next step starts from.
-            second = Configuration(pos, scratch.vel_p, scratch.omega_p, quat, axis,
-                                   force, torque, offset_next, strain_next)
+        start, second = step_configurations(now, scratch, offset, strain_since_build,
+                                            offset_next, strain_next, heun)
         # ``heun`` decides the branch before typing (``engine.pruning``), so
         # each variant compiles only its own scheme's step; a stage is passed
         # as an ``int64`` (a constant would be typed as a literal, and
@@ -520,25 +652,28 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
                 if crossed:
                     iterations += cross_block_pair_forces(pairs, start, bodies, params,
                                                           scratch, spheroid, capped)
-                iterations += _block_pass(np.int64(FORCES_THEN_PREDICT), pairs, start, second,
-                                          bodies, params, scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_PREDICT), max_steps, pairs,
+                                          start, second, bodies, params, scratch, spheroid,
+                                          capped)
                 if crossed:
                     iterations += cross_block_pair_forces(pairs, second, bodies, params,
                                                           scratch, spheroid, capped)
-                iterations += _block_pass(np.int64(FORCES_THEN_CORRECT), pairs, start, second,
-                                          bodies, params, scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_CORRECT), max_steps, pairs,
+                                          start, second, bodies, params, scratch, spheroid,
+                                          capped)
         else:
             if pipelined:
                 iterations += _pipelined_verlet_step(pairs, start, second, bodies, params,
                                                      scratch, spheroid, capped)
             else:
-                _block_pass(np.int64(VERLET_DRIFT), pairs, start, second, bodies, params,
-                            scratch, spheroid, capped)
+                _block_pass(np.int64(VERLET_DRIFT), max_steps, pairs, start, second, bodies,
+                            params, scratch, spheroid, capped)
                 if crossed:
                     iterations += cross_block_pair_forces(pairs, second, bodies, params,
                                                           scratch, spheroid, capped)
-                iterations += _block_pass(np.int64(FORCES_THEN_KICK), pairs, start, second,
-                                          bodies, params, scratch, spheroid, capped)
+                iterations += _block_pass(np.int64(FORCES_THEN_KICK), max_steps, pairs,
+                                          start, second, bodies, params, scratch, spheroid,
+                                          capped)
         offset = offset_next
         strain_since_build = strain_next
         displacement = np.sqrt(block_displacement.max())

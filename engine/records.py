@@ -82,10 +82,19 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: ``w~`` at the start (Heun) or at mid-step (Verlet), ``spin_rate``
 #: ``dw~/dt`` at the start, ``quat_rate`` (``(N, 4)``) ``dq/dt`` at the start
 #: (Heun), ``spin_end`` the Euler prediction of ``w~`` at the end of the step.
+#: ``team`` (int64 ``(TEAM_WORDS,)``, or empty): when not empty, the blocks'
+#: tasks run the steps of a call as one team that meets at barriers
+#: (``engine.barrier``; ``integrate.team_task``), with its counter and
+#: results here.
 Scratch = namedtuple(
     "Scratch", "bounds lag sphere_windows crossing touching pair_force "
-               "pair_torque_i pair_torque_j block_displacement pos_p vel_p omega_p quat_p axis_p "
-               "force_p torque_p spin spin_rate quat_rate spin_end")
+               "pair_torque_i pair_torque_j block_displacement pos_p vel_p "
+               "omega_p quat_p axis_p force_p torque_p spin spin_rate quat_rate "
+               "spin_end team")
+
+#: Words of ``Scratch.team``: the barrier counter alone in the first cache
+#: line, then the team's results (``integrate.team_task``).
+TEAM_WORDS = 16
 
 
 def new_scratch(n, pair_count, bounds, crossing, spheroid):
@@ -104,7 +113,7 @@ def new_scratch(n, pair_count, bounds, crossing, spheroid):
         quat_p=np.zeros((bodies, 4)), axis_p=np.zeros((n, 3)), force_p=np.zeros((n, 3)),
         torque_p=np.zeros((n, 3)), spin=np.zeros((bodies, 3)),
         spin_rate=np.zeros((bodies, 3)), quat_rate=np.zeros((bodies, 4)),
-        spin_end=np.zeros((bodies, 3)))
+        spin_end=np.zeros((bodies, 3)), team=np.zeros(0, dtype=np.int64))
 
 
 #: The scratch of one window of spheroid pairs (``forces.solve_pair_window``,

@@ -13,16 +13,18 @@ everything a bit-for-bit continuation needs (neighbour list and warm starts
 included), and ``System(scene, state)`` restores it.
 """
 import math
+import sys
 import time
 
 import numba
 import numpy as np
 
-from . import integrate, neighbours, specialise
+from . import barrier, integrate, neighbours, specialise
 from .box import wrap_positions
 from .forces import block_plan, elastic_energy
 from .particles import Particles
-from .records import Bodies, Configuration, PairList, Params, Variant, new_scratch
+from .records import (TEAM_WORDS, Bodies, Configuration, PairList, Params, Variant,
+                      new_scratch)
 from .scene import Scene
 
 #: Fraction of the skin kept in reserve for the predictor's excursion within
@@ -139,6 +141,10 @@ class System:
         #: Whether a sphere force pass takes its pairs in windows (the same
         #: bits as one by one).
         self.sphere_windows = n >= SPHERE_WINDOW_MIN_N
+        #: Whether the steps of a call on several threads run as one team
+        #: (``integrate.team_task``), where numba's threading layer lets a
+        #: team meet; set false when a team failed to.
+        self.teams = barrier.layer_runs_tasks_together()
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -204,6 +210,15 @@ class System:
                          variant.capped, variant.heun)
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 integrate.step_entry_point(*arguments)(*arguments)
+            team = arguments[5].team
+            if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] < 0:
+                # The steps were taken without the team: say so once, and
+                # do not try again.
+                self.teams = False
+                print(f"engine: the {numba.get_num_threads()} threads of a step did not "
+                      f"start together (numba threading layer "
+                      f"{numba.threading_layer()}); each stage of a step is a parallel "
+                      f"loop of its own from now on", file=sys.stderr)
             self.solver_iterations += iterations
             self.force_evaluations += done * (2 if variant.heun else 1)
             self.step += done
@@ -313,13 +328,15 @@ class System:
         sum for the current number of numba threads (``forces.block_plan``),
         made once per neighbour list."""
         blocks = min(numba.get_num_threads(), self.scene.N)
-        key = (blocks, self.sphere_windows)
+        teamed = blocks > 1 and self.teams
+        key = (blocks, self.sphere_windows, teamed)
         scratch = self._block_scratch.get(key)
         if scratch is None:
             bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks)
-            scratch = self._scratch._replace(bounds=bounds, crossing=crossing,
-                                             sphere_windows=self.sphere_windows,
-                                             block_displacement=np.zeros(blocks))
+            scratch = self._scratch._replace(
+                bounds=bounds, crossing=crossing, sphere_windows=self.sphere_windows,
+                block_displacement=np.zeros(blocks),
+                team=np.zeros(TEAM_WORDS if teamed else 0, dtype=np.int64))
             self._block_scratch[key] = scratch
         return scratch
 

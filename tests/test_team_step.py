@@ -1,0 +1,89 @@
+"""A step on several threads as one team (``integrate.team_task``): the same
+bits as one thread and as one parallel loop per stage, and a team that
+cannot meet falls back to the loops without losing a step."""
+import numba
+import numpy as np
+import pytest
+
+from engine import Scene, System
+
+SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
+SPHEROIDS = Scene(N=128, alpha=1.5, phi=0.62, gammadot=1e-2, dt=0.05)
+STATE_NAMES = ("pos", "vel", "omega", "quat", "force", "torque", "pair_lam")
+
+needs_two_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                                       reason="numba has one thread here")
+
+
+def _run(scene, steps, threads, teams):
+    """A run of ``steps`` on ``threads``; with whether its steps had a team."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System.create(scene)
+        system.teams = teams
+        system.advance_steps(steps)
+        return system, system._step_scratch().team.shape[0] > 0
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _assert_same(one, other):
+    for name in STATE_NAMES:
+        assert np.array_equal(getattr(one, name), getattr(other, name)), name
+    for name in ("step", "offset", "strain_since_build", "solver_iterations",
+                 "neighbour_rebuilds"):
+        assert getattr(one, name) == getattr(other, name), name
+
+
+@needs_two_threads
+@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS.replace(mu=0.1),
+                                   SPHERES.replace(integrator="verlet"),
+                                   SPHEROIDS.replace(integrator="verlet")],
+                         ids=["spheres", "capped spheroids", "verlet spheres",
+                              "verlet spheroids"])
+def test_a_team_takes_the_steps_of_one_thread_bit_for_bit(scene):
+    """Two threads as a team, two threads with a parallel loop per stage and
+    one thread: the same state, warm starts, offset, solver iterations and
+    rebuilds (several, so the team's stop for a rebuild is covered)."""
+    one, one_teamed = _run(scene, 300, 1, teams=True)
+    team, teamed = _run(scene, 300, 2, teams=True)
+    loops, loops_teamed = _run(scene, 300, 2, teams=False)
+    assert teamed and team.teams and not one_teamed and not loops_teamed
+    assert one.neighbour_rebuilds > 2
+    _assert_same(one, team)
+    _assert_same(one, loops)
+
+
+@needs_two_threads
+def test_a_team_that_cannot_meet_takes_its_steps_without_the_team(monkeypatch, capsys):
+    """A team of two blocks on one thread: its first task waits for the
+    second, which can start only after it, so the rendezvous gives up
+    (``barrier.RENDEZVOUS_PATIENCE``), and the call takes its steps with one
+    parallel loop per stage: the same bits as a run without a team. The
+    system says so once and stops trying."""
+    reference, _ = _run(SPHERES, 300, 1, teams=False)
+    system = System.create(SPHERES)
+    system.teams = True
+    # Every call of this system gets the plan of two threads with a team
+    # (until it gives teams up), on one thread.
+    monkeypatch.setattr(system, "_thread_scratch", lambda: _two_block_team(system)
+                        if system.teams else System._thread_scratch(system))
+    assert system._step_scratch().team.shape[0] > 0
+    assert system._step_scratch().bounds.shape[0] == 3
+    system.advance_steps(300)
+    assert not system.teams
+    assert capsys.readouterr().err.count("did not start together") == 1
+    assert reference.neighbour_rebuilds > 2
+    _assert_same(reference, system)
+
+
+def _two_block_team(system):
+    """The block plan of two threads with a team, whatever numba's thread
+    count now."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        return System._thread_scratch(system)
+    finally:
+        numba.set_num_threads(previous)

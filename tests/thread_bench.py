@@ -1,0 +1,137 @@
+"""Benchmark (not a test): what a second thread gives, in one process.
+
+    NUMBA_NUM_THREADS=2 .venv/bin/python tests/thread_bench.py --alpha 1.0 \\
+        --alpha 1.02 --alpha 2.0 --rounds 6
+
+First a probe of the machine: two kinds of independent work, one task per
+thread, no data shared. A chain of dependent floating-point operations
+leaves most of a core's execution units idle; vector multiply-adds over
+data in L1 keep them busy. Two cores run either 2x faster on two threads;
+two hardware threads of one core (SMT) give about 2x on the chain but
+little on the vector work, because they share the units. A JSON line per
+kind and round.
+
+Then the engine at ``--N`` (1024), one state per ``alpha`` after
+``--warmup-strain``: copies of it stepped in turn, ``--steps`` a round, on
+one thread, on two threads with one parallel loop per stage (``System.teams``
+false) and on two threads as a team (``integrate.team_task``). One JSON line
+per timing (particle-steps per second, wall time), then one per ``alpha``
+with the medians over rounds of each round's speed-ups (docs/performance.md,
+"Threads"). All three give the same bits, which is checked.
+"""
+import argparse
+import json
+import statistics
+import time
+
+import numba
+import numpy as np
+
+from engine import Scene, System
+from engine.jit import kernel
+
+
+@kernel
+def _dependent_chain(x, reps):
+    total = 0.0
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            value = x[i] * 1.0000001 + total * 1e-9
+            total += np.sqrt(value * value + 1.0) / (value + 2.0)
+    return total
+
+
+@kernel
+def _vector_multiply_add(x, reps):
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            x[i] = x[i] * 0.999999 + 1e-7
+    return x[0]
+
+
+@kernel(parallel=True)
+def _each_task(kind, data, reps):
+    out = np.zeros(data.shape[0])
+    for task in numba.prange(data.shape[0]):
+        if kind == 0:
+            out[task] = _dependent_chain(data[task], reps)
+        else:
+            out[task] = _vector_multiply_add(data[task], reps)
+    return out
+
+
+def probe(rounds):
+    """Speed-ups of two threads on independent work of both kinds."""
+    kinds = {"dependent chain": (0, 2048, 1000), "vector multiply-add": (1, 1024, 2000000)}
+    for name, (kind, size, reps) in kinds.items():
+        data = np.random.default_rng(1).random((2, size)) + 1.0
+        _each_task(kind, data, 1)
+        for round_ in range(rounds):
+            times = []
+            for threads in (1, 2):
+                numba.set_num_threads(threads)
+                started = time.perf_counter()
+                _each_task(kind, data, reps)
+                times.append(time.perf_counter() - started)
+            print(json.dumps({"probe": name, "round": round_, "one_thread_s": times[0],
+                              "two_threads_s": times[1],
+                              "speedup": times[0] / times[1]}), flush=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--alpha", type=float, action="append")
+    parser.add_argument("--N", type=int, default=1024)
+    parser.add_argument("--phi", type=float, default=0.65)
+    parser.add_argument("--gammadot", type=float, default=1e-4)
+    parser.add_argument("--warmup-strain", type=float, default=0.05)
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--rounds", type=int, default=6)
+    args = parser.parse_args()
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        parser.error("run with NUMBA_NUM_THREADS=2 (numba has one thread)")
+    probe(args.rounds)
+    ways = {"one thread": (1, False), "two threads, loops": (2, False),
+            "two threads, team": (2, True)}
+    for alpha in args.alpha or [1.0, 1.02, 2.0]:
+        numba.set_num_threads(1)
+        scene = Scene(N=args.N, alpha=alpha, phi=args.phi, gammadot=args.gammadot)
+        start = System.create(scene)
+        start.advance_strain(args.warmup_strain)
+        state = start.state()
+        speeds = {name: [] for name in ways}
+        for round_ in range(args.rounds):
+            ends = {}
+            for name, (threads, teams) in ways.items():
+                numba.set_num_threads(threads)
+                system = System(scene, state)
+                system.teams = teams
+                system.compile_kernels()
+                started = time.perf_counter()
+                system.advance_steps(args.steps)
+                elapsed = time.perf_counter() - started
+                speed = args.N * args.steps / elapsed
+                speeds[name].append(speed)
+                ends[name] = system.state()
+                print(json.dumps({"alpha": alpha, "round": round_, "way": name,
+                                  "particle_steps_per_second": speed,
+                                  "seconds": elapsed}), flush=True)
+            same = all(np.array_equal(ends[name][key], ends["one thread"][key])
+                       for name in ways for key in ("pos", "vel", "omega", "quat"))
+            if not same:
+                raise SystemExit(f"alpha {alpha}: the three ways ended with different bits")
+        one = speeds["one thread"]
+        print(json.dumps({
+            "summary": True, "alpha": alpha, "N": args.N, "phi": args.phi,
+            "median_speed": {name: statistics.median(v) for name, v in speeds.items()},
+            "loops_over_one": statistics.median(
+                l / o for l, o in zip(speeds["two threads, loops"], one)),
+            "team_over_one": statistics.median(
+                t / o for t, o in zip(speeds["two threads, team"], one)),
+            "team_over_loops": statistics.median(
+                t / l for t, l in zip(speeds["two threads, team"],
+                                      speeds["two threads, loops"]))}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
