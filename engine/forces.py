@@ -233,7 +233,9 @@ def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid,
     (one per block of ``scratch.bounds``): the runs ``share, share + shares,
     ...`` of ``PAIR_RUN`` consecutive entries of ``scratch.crossing`` (a serial
     loop: as the body of a parallel loop it would pay numba's reference
-    counting on every pair)."""
+    counting on every pair). Spheroids solve a run as a window
+    (``solve_listed_pairs``), as a block's own pairs are solved: the same
+    bits as the scalar solve, in vector lanes."""
     crossing, touching = scratch.crossing, scratch.touching
     pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
                                                 scratch.pair_torque_j)
@@ -245,28 +247,65 @@ def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid,
     shear_velocity = params.gammadot * params.box_length
     count = crossing.shape[0]
     iterations_total = 0
+    if spheroid:
+        lanes = new_pair_window()
+        window, result, outcome, solve = (lanes.columns, lanes.result, lanes.outcome,
+                                          lanes.solve)
     for run_start in range(share * PAIR_RUN, count, shares * PAIR_RUN):
-        for m in range(run_start, min(count, run_start + PAIR_RUN)):
+        run_end = min(count, run_start + PAIR_RUN)
+        solves = 0
+        for m in range(run_start, run_end):
             k = crossing[m]
-            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                                    pair_lam, params, offset, spheroid)
-            delta = geometry[0]
-            iterations_total += geometry[11]
-            touching[k] = delta < 1.0
-            if delta < 1.0:
-                fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = contact_force_torques(
-                    first[k], partner[k], geometry, vel, omega, shear_velocity, params,
-                    capped)
-                pair_force[k, 0] = fx
-                pair_force[k, 1] = fy
-                pair_force[k, 2] = fz
-                pair_torque_i[k, 0] = tix
-                pair_torque_i[k, 1] = tiy
-                pair_torque_i[k, 2] = tiz
-                pair_torque_j[k, 0] = tjx
-                pair_torque_j[k, 1] = tjy
-                pair_torque_j[k, 2] = tjz
+            touching[k] = False
+            if spheroid:
+                # the listing loop of solve_pair_window, for crossing pairs
+                rx, ry, rz, image_y, near = pair_separation(
+                    k, first, partner, pos, axis, semi_major, semi_minor,
+                    params.box_length, offset, True)
+                window[WINDOW_SEPARATION, solves] = rx
+                window[WINDOW_SEPARATION + 1, solves] = ry
+                window[WINDOW_SEPARATION + 2, solves] = rz
+                window[_WINDOW_IMAGE_Y, solves] = image_y
+                solve[solves] = k
+                solves += near
+            else:
+                geometry = pair_contact(k, first, partner, pos, axis, semi_major,
+                                        semi_minor, pair_lam, params, offset, False)
+                if geometry[0] < 1.0:
+                    store_pair_terms(k, contact_force_torques(
+                        first[k], partner[k], geometry, vel, omega, shear_velocity,
+                        params, capped), touching, pair_force, pair_torque_i,
+                        pair_torque_j)
+        if spheroid:
+            solve_listed_pairs(solves, pairs, config, bodies, params, lanes)
+            for lane in range(solves):
+                k = solve[lane]
+                geometry = window_geometry(lane, window, result, outcome)
+                iterations_total += geometry[11]
+                if geometry[0] < 1.0:
+                    store_pair_terms(k, contact_force_torques(
+                        first[k], partner[k], geometry, vel, omega, shear_velocity,
+                        params, capped), touching, pair_force, pair_torque_i,
+                        pair_torque_j)
     return iterations_total
+
+
+@kernel(inline="always")
+def store_pair_terms(k, terms, touching, pair_force, pair_torque_i, pair_torque_j):
+    """Store the terms of crossing pair ``k`` in contact
+    (``contact_force_torques``) in the arrays of ``records.Scratch``, and
+    mark it touching."""
+    fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = terms
+    touching[k] = True
+    pair_force[k, 0] = fx
+    pair_force[k, 1] = fy
+    pair_force[k, 2] = fz
+    pair_torque_i[k, 0] = tix
+    pair_torque_i[k, 1] = tiy
+    pair_torque_i[k, 2] = tiz
+    pair_torque_j[k, 0] = tjx
+    pair_torque_j[k, 1] = tjy
+    pair_torque_j[k, 2] = tjz
 
 
 #: ``cross_block_pair_forces`` deals the crossing pairs out in runs of this
@@ -296,6 +335,8 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
 #: enough for the vectorised solve, few enough that the window stays in the
 #: L1 cache.
 PAIR_WINDOW = 64
+# a run of crossing pairs is solved as one window (crossing_pair_share)
+assert PAIR_RUN <= PAIR_WINDOW
 
 #: Pairs a sphere pass takes at a time when ``scratch.sphere_windows``
 #: (``own_sphere_pairs``): 8 kB of separations, which stay in the L1 cache.
@@ -338,12 +379,11 @@ def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, l
     dependent operations, and whether a pair is near, or needs one iteration
     or two, is a coin toss; lanes without branches do several pairs' work at
     once (docs/performance.md)."""
-    window, result, outcome, solve, visit = (lanes.columns, lanes.result, lanes.outcome,
-                                             lanes.solve, lanes.visit)
+    window, solve, visit = lanes.columns, lanes.solve, lanes.visit
     first, partner, touching = pairs.first, pairs.partner, scratch.touching
     pos, axis, offset = config.pos, config.axis, config.offset
-    semi_major, semi_minor, pair_lam = bodies.semi_major, bodies.semi_minor, pairs.lam
-    box_length, tolerance = params.box_length, params.tolerance
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    box_length = params.box_length
     solves = 0
     visits = 0
     for k in range(span[0], span[1]):
@@ -361,6 +401,24 @@ def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, l
         visit[visits] = k
         solves += own & near
         visits += (own & near) | ((not own) & touching[k])
+    solve_listed_pairs(solves, pairs, config, bodies, params, lanes)
+    return solves, visits
+
+
+@kernel(inline="always")
+def solve_listed_pairs(solves, pairs, config, bodies, params, lanes):
+    """The pairs ``lanes.solve[:solves]`` of a ``records.PairWindow`` whose
+    separations and images are in its columns, up to their contact
+    geometry (the last three loops of ``solve_pair_window``): their axes,
+    semi-axes and warm starts copied into the columns, the vector solve
+    (``contact.spheroid_contact_window``), the scalar solve of the pairs it
+    leaves, and the warm starts of all updated."""
+    window, result, outcome, solve = (lanes.columns, lanes.result, lanes.outcome,
+                                      lanes.solve)
+    first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
+    axis = config.axis
+    semi_major, semi_minor = bodies.semi_major, bodies.semi_minor
+    tolerance = params.tolerance
     for m in range(solves):
         k = solve[m]
         i = first[k]
@@ -388,7 +446,6 @@ def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, l
             outcome[m] = iterations
     for m in range(solves):
         pair_lam[solve[m]] = result[WINDOW_RESULTS * m + 7]
-    return solves, visits
 
 
 @kernel(inline="always")
