@@ -201,17 +201,64 @@ def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, ca
 # loop).
 
 
+#: What a crossing pair costs the block whose rows hold it, as a share of
+#: what an own pair costs, where the block's pass takes its rows in windows
+#: (spheroids, ``solve_pair_window``; spheres from
+#: ``system.SPHERE_WINDOW_MIN_N``, ``own_sphere_pairs``): the cheap tests,
+#: which a window runs on every pair before it drops the crossing ones,
+#: against the tests, the solve and the terms of an own pair (0.21-0.30 in
+#: the breakdown of a step, docs/performance.md). A pass pair by pair
+#: drops a crossing pair before its tests: a cost of 0 then. The crossing
+#: pairs' own work is shared evenly by ``cross_block_pair_forces`` and
+#: weighs on no cut.
+CROSSING_ROW_COST = 0.25
+#: Rounds of ``block_plan``'s cut: each moves it by the costs under the last.
+CUT_ROUNDS = 3
+
+
 @kernel
-def block_plan(first, partner, n, blocks):
-    """Cut ``n`` particles into ``blocks`` contiguous blocks of (nearly)
-    equal size. Returns ``(block_bounds, crossing)``: block ``b`` is
-    particles ``block_bounds[b] .. block_bounds[b+1] - 1``, and ``crossing``
-    lists, in increasing order, the pairs whose members lie in different
-    blocks."""
+def block_plan(first, partner, n, blocks, crossing_row_cost):
+    """Cut ``n`` particles into ``blocks`` contiguous blocks of about equal
+    work. Returns ``(block_bounds, crossing)``: block ``b`` is particles
+    ``block_bounds[b] .. block_bounds[b+1] - 1`` (at least one each), and
+    ``crossing`` lists, in increasing order, the pairs whose members lie in
+    different blocks.
+
+    The work of a block is its own pairs plus ``crossing_row_cost`` (see
+    ``CROSSING_ROW_COST``) for each crossing pair in its rows; starting from equal sizes, each of
+    ``CUT_ROUNDS`` rounds moves each cut halfway to where the running sum of
+    the work, reckoned with the last round's blocks, reaches ``b / blocks``
+    of the total. Why: pairs are listed in the row of their lower-numbered member,
+    so the first block's rows hold every pair that crosses the cut between
+    two blocks, and at equal sizes it screened half as many pairs again as
+    the second (``alpha = 2``, ``N = 1024``). The cut does not change a bit
+    of the result (``tests/test_engine_api.py``)."""
     bounds = np.empty(blocks + 1, dtype=np.int64)
     for b in range(blocks + 1):
         bounds[b] = -((-b * n) // blocks)  # ceil(b n / blocks)
     block_of = np.empty(n, dtype=np.int64)
+    work = np.zeros(n + 1)
+    for _ in range(CUT_ROUNDS if blocks > 1 else 0):
+        for b in range(blocks):
+            block_of[bounds[b]:bounds[b + 1]] = b
+        work[:] = 0.0
+        for k in range(first.shape[0]):
+            i = first[k]
+            same = block_of[i] == block_of[partner[k]]
+            work[i + 1] += 1.0 if same else crossing_row_cost
+        for i in range(n):
+            work[i + 1] += work[i]  # the work of particles 0 .. i
+        particle = 0
+        for b in range(1, blocks):
+            share = work[n] * b / blocks
+            while particle < n and work[particle] < share:
+                particle += 1
+            # Halfway to the new cut: moving the cut moves pairs between
+            # own and crossing, and the full step overshoots (it swung
+            # between two cuts 3 % apart in work for spheres at N = 1024).
+            cut = (bounds[b] + particle) // 2
+            # at least one particle in every block
+            bounds[b] = min(max(cut, bounds[b - 1] + 1), n - (blocks - b))
     for b in range(blocks):
         block_of[bounds[b]:bounds[b + 1]] = b
     count = 0

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import barrier, integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import block_plan, elastic_energy
+from .forces import CROSSING_ROW_COST, block_plan, elastic_energy
 from .particles import Particles
 from .records import (TEAM_WORDS, Bodies, Configuration, PairList, Params, Variant,
                       new_scratch)
@@ -332,7 +332,10 @@ class System:
         key = (blocks, self.sphere_windows, teamed)
         scratch = self._block_scratch.get(key)
         if scratch is None:
-            bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks)
+            # a pass in windows tests the crossing pairs of its rows too
+            windowed = self.variant.spheroid or self.sphere_windows
+            bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks,
+                                          CROSSING_ROW_COST if windowed else 0.0)
             scratch = self._scratch._replace(
                 bounds=bounds, crossing=crossing, sphere_windows=self.sphere_windows,
                 block_displacement=np.zeros(blocks),

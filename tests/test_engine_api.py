@@ -9,7 +9,7 @@ import pytest
 
 from engine import Scene, System
 from engine import integrate, specialise
-from engine.forces import block_plan
+from engine.forces import CROSSING_ROW_COST, block_plan
 from engine.records import new_scratch
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -52,9 +52,10 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
     for blocks in (1, 2, 3, 7, scene.N):
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
-        block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks)
+        block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks,
+                                            CROSSING_ROW_COST)
         assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
-        assert np.all(np.diff(block_bounds) >= scene.N // blocks)
+        assert np.all(np.diff(block_bounds) >= 1)
         block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
         np.testing.assert_array_equal(
             crossing, np.flatnonzero(block_of[system._first] != block_of[system.partner]))
@@ -72,6 +73,27 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         assert np.array_equal(torque, results[0][1])
         assert np.array_equal(lam, results[0][2])
         assert iterations == results[0][3]
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0])
+def test_thread_blocks_are_cut_to_equal_work(alpha):
+    """Pairs are listed in the row of their lower-numbered member, so the
+    first of two blocks of equal size holds every crossing pair in its rows,
+    and a pass in windows tests them once more. ``block_plan`` cuts where
+    each block's work, an own pair counting 1 and a crossing pair in its
+    rows ``CROSSING_ROW_COST``, is equal, to within 2 % of the total."""
+    system = _run(SPHERES.replace(N=1024, alpha=alpha, phi=0.65), 20, 1)
+    first, partner = system._first, system.partner
+    for blocks in (2, 3):
+        bounds, crossing = block_plan(first, partner, 1024, blocks, CROSSING_ROW_COST)
+        block_of = np.searchsorted(bounds, np.arange(1024), side="right") - 1
+        own = block_of[first] == block_of[partner]
+        work = np.bincount(block_of[first], weights=np.where(own, 1.0, CROSSING_ROW_COST),
+                           minlength=blocks)
+        assert work.max() - work.min() < 0.02 * work.sum(), (blocks, work)
+        equal = np.diff(np.linspace(0, 1024, blocks + 1).round()).astype(int)
+        assert not np.array_equal(np.diff(bounds), equal)  # not the equal cut
+        assert np.array_equal(crossing, np.flatnonzero(~own))
 
 
 def test_different_seed_different_start():
