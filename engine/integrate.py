@@ -375,6 +375,15 @@ TEAM_REBUILD = 9
 
 
 @kernel(inline="always")
+def step_clock(offset, strain_since_build, params):
+    """The Lees–Edwards offset and the strain since the neighbour build one
+    step later: the team, the loops and the replay after a team all take
+    them from here, so all three give the same bits."""
+    return (advance_offset(offset, params.gammadot, params.box_length, params.dt),
+            strain_since_build + params.gammadot * params.dt)
+
+
+@kernel(inline="always")
 def step_configurations(now, scratch, offset, strain, offset_next, strain_next, heun):
     """The two configurations of a step from ``offset``/``strain`` (the
     arrays of ``now``, a ``records.Configuration``): the start, and the
@@ -421,15 +430,13 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
     crossed = scratch.crossing.shape[0] > 0
     block_displacement = scratch.block_displacement
     largest_reach = 2.0 * bodies.semi_major.max()
-    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
     offset = now.offset
     strain_since_build = now.strain
     iterations = 0
     steps_done = max_steps
     rebuild = False
     for step in range(max_steps):
-        offset_next = advance_offset(offset, gammadot, box_length, dt)
-        strain_next = strain_since_build + gammadot * dt
+        offset_next, strain_next = step_clock(offset, strain_since_build, params)
         start, second = step_configurations(now, scratch, offset, strain_since_build,
                                             offset_next, strain_next, heun)
         if heun:
@@ -617,7 +624,6 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     iterations = 0
     if spheroid:
         symmetry_axes(now.quat, now.axis)  # later kept up to date by the step
-    box_length, gammadot, dt = params.box_length, params.gammadot, params.dt
     if scratch.team.shape[0] > 0:
         team = scratch.team
         team[TEAM_COUNTER] = 0
@@ -628,16 +634,15 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
             steps_done = team[TEAM_STEPS]
             # the team's own sums, repeated: the same offset and strain bits
             for _ in range(steps_done):
-                offset = advance_offset(offset, gammadot, box_length, dt)
-                strain_since_build = strain_since_build + gammadot * dt
+                offset, strain_since_build = step_clock(offset, strain_since_build,
+                                                        params)
             return (steps_done, offset, strain_since_build, team[TEAM_REBUILD] != 0,
                     iterations)
         # the team did not meet (no step taken): one parallel loop per stage
     crossed = scratch.crossing.shape[0] > 0
     pipelined = scratch.lag >= 0
     for step in range(max_steps):
-        offset_next = advance_offset(offset, gammadot, box_length, dt)
-        strain_next = strain_since_build + gammadot * dt
+        offset_next, strain_next = step_clock(offset, strain_since_build, params)
         start, second = step_configurations(now, scratch, offset, strain_since_build,
                                             offset_next, strain_next, heun)
         # ``heun`` decides the branch before typing (``engine.pruning``), so
