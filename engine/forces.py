@@ -24,13 +24,14 @@ import numba as nb
 import numpy as np
 from numba import literally
 
+from .barrier import fetch_add
 from .box import minimum_image
 from .contact import (WINDOW_AXIS_I, WINDOW_AXIS_J, WINDOW_INPUT_ROWS, WINDOW_LAM_START,
                       WINDOW_RESULTS, WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
                       separated_along_centre_line, sphere_contact, spheroid_contact,
                       spheroid_contact_window, store_window_result)
 from .jit import kernel
-from .records import PairWindow
+from .records import TEAM_DEAL, PairWindow
 
 
 @kernel(inline="always")
@@ -195,6 +196,15 @@ def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, ca
 # (``tests/test_engine_api.py``). With one block per particle this is the
 # classic two-pass scheme: every pair stored, then summed per particle.
 #
+# Spheres pair by pair (below ``system.SPHERE_WINDOW_MIN_N``) do without the
+# stored terms: each of a crossing pair's two blocks computes the pair itself,
+# at the same place in its sums, and adds its own half. The same inputs give
+# the same terms, so the same bits; a crossing pair costs two contacts
+# instead of one, but no pass of its own, no barrier before the blocks' passes,
+# and no stored terms that one core writes and the other reads (at N = 1024 a
+# sixth of the pairs cross; docs/performance.md, "Crossing pairs computed
+# twice"). Spheroids cannot: the solve updates the pair's warm start.
+#
 # Once a block's serial pass has reached the end of particle ``p``'s row, no
 # later pair touches ``p``: its total is final, and the integrator may move it
 # at once (``engine.integrate`` does that block by block, in the same parallel
@@ -207,25 +217,31 @@ def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, ca
 #: ``system.SPHERE_WINDOW_MIN_N``, ``own_sphere_pairs``): the cheap tests,
 #: which a window runs on every pair before it drops the crossing ones,
 #: against the tests, the solve and the terms of an own pair (0.21-0.30 in
-#: the breakdown of a step, docs/performance.md). A pass pair by pair
-#: drops a crossing pair before its tests: a cost of 0 then. The crossing
-#: pairs' own work is shared evenly by ``cross_block_pair_forces`` and
-#: weighs on no cut.
+#: the breakdown of a step, docs/performance.md). The crossing pairs' own
+#: work is shared out by ``cross_block_pair_forces`` (or dealt, in a team)
+#: and weighs on no cut.
 CROSSING_ROW_COST = 0.25
+#: What a crossing pair costs each of its two blocks where the block passes
+#: compute it themselves (spheres pair by pair, ``block_forces``): a contact
+#: and half its additions, about an own pair.
+COMPUTED_CROSSING_COST = 1.0
 #: Rounds of ``block_plan``'s cut: each moves it by the costs under the last.
 CUT_ROUNDS = 3
 
 
 @kernel
-def block_plan(first, partner, n, blocks, crossing_row_cost):
+def block_plan(first, partner, n, blocks, crossing_costs):
     """Cut ``n`` particles into ``blocks`` contiguous blocks of about equal
     work. Returns ``(block_bounds, crossing)``: block ``b`` is particles
     ``block_bounds[b] .. block_bounds[b+1] - 1`` (at least one each), and
     ``crossing`` lists, in increasing order, the pairs whose members lie in
     different blocks.
 
-    The work of a block is its own pairs plus ``crossing_row_cost`` (see
-    ``CROSSING_ROW_COST``) for each crossing pair in its rows; starting from equal sizes, each of
+    The work of a block is its own pairs plus, for each crossing pair,
+    ``crossing_costs[0]`` if its rows hold it (the block of its first
+    member) and ``crossing_costs[1]`` if not (``CROSSING_ROW_COST`` and 0
+    where crossing pairs are computed apart, ``COMPUTED_CROSSING_COST``
+    twice where both blocks compute them); starting from equal sizes, each of
     ``CUT_ROUNDS`` rounds moves each cut halfway to where the running sum of
     the work, reckoned with the last round's blocks, reaches ``b / blocks``
     of the total. Why: pairs are listed in the row of their lower-numbered member,
@@ -244,8 +260,12 @@ def block_plan(first, partner, n, blocks, crossing_row_cost):
         work[:] = 0.0
         for k in range(first.shape[0]):
             i = first[k]
-            same = block_of[i] == block_of[partner[k]]
-            work[i + 1] += 1.0 if same else crossing_row_cost
+            j = partner[k]
+            if block_of[i] == block_of[j]:
+                work[i + 1] += 1.0
+            else:
+                work[i + 1] += crossing_costs[0]
+                work[j + 1] += crossing_costs[1]
         for i in range(n):
             work[i + 1] += work[i]  # the work of particles 0 .. i
         particle = 0
@@ -275,15 +295,24 @@ def block_plan(first, partner, n, blocks, crossing_row_cost):
 
 
 @kernel(error_model="numpy")
-def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid, capped):
+def crossing_pair_share(share, first_ticket, pairs, config, bodies, params, scratch,
+                        spheroid, capped):
     """``cross_block_pair_forces`` for share ``share`` of the ``shares``
-    (one per block of ``scratch.bounds``): the runs ``share, share + shares,
-    ...`` of ``PAIR_RUN`` consecutive entries of ``scratch.crossing`` (a serial
-    loop: as the body of a parallel loop it would pay numba's reference
-    counting on every pair). Spheroids solve a run as a window
-    (``solve_listed_pairs``), as a block's own pairs are solved: the same
-    bits as the scalar solve, in vector lanes."""
-    crossing, touching = scratch.crossing, scratch.touching
+    (one per block of ``scratch.bounds``), in runs of ``PAIR_RUN``
+    consecutive entries of ``scratch.crossing`` (a serial loop: as the body
+    of a parallel loop it would pay numba's reference counting on every
+    pair). With ``first_ticket < 0`` the share is the runs ``share, share +
+    shares, ...``. Otherwise the runs are dealt: all shares run at once, as
+    the tasks of a team (``integrate.team_task``), and each takes the next
+    run from the counter ``scratch.team[TEAM_DEAL]`` (an atomic add, whose
+    value at the start of this pass is ``first_ticket``) until the runs are
+    gone, so a task that was slowed takes fewer. Each share makes one claim
+    past the last run, so a pass raises the counter by exactly the runs plus
+    the shares. Which task computes a pair changes no bit: a pair's terms
+    are stored, and summed later in a fixed order. Spheroids solve a run as
+    a window (``solve_listed_pairs``), as a block's own pairs are solved:
+    the same bits as the scalar solve, in vector lanes."""
+    crossing, touching, team = scratch.crossing, scratch.touching, scratch.team
     pair_force, pair_torque_i, pair_torque_j = (scratch.pair_force, scratch.pair_torque_i,
                                                 scratch.pair_torque_j)
     first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam
@@ -293,12 +322,16 @@ def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid,
     shares = scratch.bounds.shape[0] - 1
     shear_velocity = params.gammadot * params.box_length
     count = crossing.shape[0]
+    runs = (count + PAIR_RUN - 1) // PAIR_RUN
+    dealt = first_ticket >= 0
     iterations_total = 0
     if spheroid:
         lanes = new_pair_window()
         window, result, outcome, solve = (lanes.columns, lanes.result, lanes.outcome,
                                           lanes.solve)
-    for run_start in range(share * PAIR_RUN, count, shares * PAIR_RUN):
+    run = fetch_add(team, TEAM_DEAL, 1) - first_ticket if dealt else np.int64(share)
+    while run < runs:
+        run_start = run * PAIR_RUN
         run_end = min(count, run_start + PAIR_RUN)
         solves = 0
         for m in range(run_start, run_end):
@@ -334,6 +367,7 @@ def crossing_pair_share(share, pairs, config, bodies, params, scratch, spheroid,
                         first[k], partner[k], geometry, vel, omega, shear_velocity,
                         params, capped), touching, pair_force, pair_torque_i,
                         pair_torque_j)
+        run = fetch_add(team, TEAM_DEAL, 1) - first_ticket if dealt else run + shares
     return iterations_total
 
 
@@ -373,8 +407,8 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
     iterations = 0
     for task in nb.prange(scratch.bounds.shape[0] - 1):
         share = np.uint64(task)  # one compiled callee (see sum_pair_forces)
-        iterations += crossing_pair_share(share, pairs, config, bodies, params, scratch,
-                                           spheroid, capped)
+        iterations += crossing_pair_share(share, -1, pairs, config, bodies, params,
+                                          scratch, spheroid, capped)
     return iterations
 
 
@@ -658,9 +692,9 @@ def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scrat
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
     the comment above), into ``config.force`` and ``config.torque``: the
-    stored terms of crossing pairs, and a serial pass over the block's own
-    pairs (for spheroids ``own_spheroid_pairs``). Returns the solver
-    iterations of that pass."""
+    terms of crossing pairs (stored, or for spheres pair by pair computed
+    here), and a serial pass over the block's own pairs (for spheroids
+    ``own_spheroid_pairs``). Returns the solver iterations of that pass."""
     first, partner, col_start, col_pair = (pairs.first, pairs.partner, pairs.col_start,
                                            pairs.col_pair)
     touching = scratch.touching
@@ -674,6 +708,9 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
     # numba's code for the pair loop much slower (docs/performance.md).
     start = scratch.bounds[block]
     end = scratch.bounds[block + 1]
+    shear_velocity = params.gammadot * params.box_length
+    # spheres pair by pair compute their crossing pairs here (see above)
+    computed = not (spheroid or scratch.sphere_windows)
     for p in range(start, end):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
@@ -681,7 +718,19 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
             k = col_pair[m]
             if first[k] >= start:
                 break  # ascending k: the rest come from this block's rows
-            if touching[k]:
+            if computed:
+                geometry = pair_contact(k, first, partner, pos, axis, semi_major,
+                                        semi_minor, pair_lam, params, offset, False)
+                if geometry[0] < 1.0:
+                    terms = contact_force_torques(first[k], p, geometry, vel, omega,
+                                                  shear_velocity, params, capped)
+                    fx -= terms[0]
+                    fy -= terms[1]
+                    fz -= terms[2]
+                    tx += terms[6]
+                    ty += terms[7]
+                    tz += terms[8]
+            elif touching[k]:
                 fx -= pair_force[k, 0]
                 fy -= pair_force[k, 1]
                 fz -= pair_force[k, 2]
@@ -700,27 +749,31 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
     if scratch.sphere_windows:
         return own_sphere_pairs(start, end, end, pairs, config, bodies, params, scratch,
                                 capped)
-    shear_velocity = params.gammadot * params.box_length
-    iterations_total = 0
     for k in range(pairs.row_start[start], pairs.row_start[end]):
         i = first[k]
         j = partner[k]
+        # Two calls of the contact, not one before a branch on the block:
+        # that form ran one thread 6-9 % slower (tests/tree_ab_bench.py).
         if j >= end:
-            if touching[k]:
-                force[i, 0] += pair_force[k, 0]
-                force[i, 1] += pair_force[k, 1]
-                force[i, 2] += pair_force[k, 2]
-                torque[i, 0] += pair_torque_i[k, 0]
-                torque[i, 1] += pair_torque_i[k, 1]
-                torque[i, 2] += pair_torque_i[k, 2]
+            # a crossing pair: its other member's block adds its half
+            geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
+                                    pair_lam, params, offset, False)
+            if geometry[0] < 1.0:
+                terms = contact_force_torques(i, j, geometry, vel, omega, shear_velocity,
+                                              params, capped)
+                force[i, 0] += terms[0]
+                force[i, 1] += terms[1]
+                force[i, 2] += terms[2]
+                torque[i, 0] += terms[3]
+                torque[i, 1] += terms[4]
+                torque[i, 2] += terms[5]
             continue
         geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
-                                pair_lam, params, offset, spheroid)
-        iterations_total += geometry[11]
+                                pair_lam, params, offset, False)
         if geometry[0] < 1.0:
             add_contact_terms(i, j, contact_force_torques(
                 i, j, geometry, vel, omega, shear_velocity, params, capped), force, torque)
-    return iterations_total
+    return 0
 
 
 @kernel(noinline=True)

@@ -52,11 +52,11 @@ from numba import literally
 
 from .barrier import barrier, rendezvous
 from .box import advance_offset
-from .forces import (block_forces, chunk_forces, cross_block_pair_forces,
+from .forces import (PAIR_RUN, block_forces, chunk_forces, cross_block_pair_forces,
                      crossing_pair_share, sum_pair_forces, zero_totals)
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
-from .records import Configuration
+from .records import TEAM_COUNTER, TEAM_DEAL, TEAM_REBUILD, TEAM_STEPS, Configuration
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
 from .specialise import entry_point
@@ -366,12 +366,6 @@ FORCES_THEN_KICK = 3
 TEAM_HEUN_STEPS = 4
 TEAM_VERLET_STEPS = 5
 
-#: Words of ``Scratch.team`` (``records.TEAM_WORDS``): the barrier counter
-#: (negative after a team failed to meet), and, written by the first task,
-#: the steps done and whether the list must be rebuilt.
-TEAM_COUNTER = 0
-TEAM_STEPS = 8
-TEAM_REBUILD = 9
 
 
 @kernel(inline="always")
@@ -414,8 +408,9 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
         crossing pairs at the start | own pairs, predictor | crossing pairs
         at the predicted state | own pairs, corrector |
 
-    (``|`` a barrier; the first and third only where pairs cross blocks).
-    Verlet: ``drift | crossing pairs | own pairs, kick |``. Every task reads
+    (``|`` a barrier; the first and third only where pairs cross blocks;
+    the crossing pairs dealt to the tasks as they come free,
+    ``forces.crossing_pair_share``). Verlet: ``drift | crossing pairs | own pairs, kick |``. Every task reads
     the blocks' displacements after the barrier that follows their writes,
     and the next write comes after another barrier, so all tasks stop at the
     same step when the list must be rebuilt; the first task writes the steps
@@ -428,6 +423,10 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
         return 0
     arrivals = tasks
     crossed = scratch.crossing.shape[0] > 0
+    # the tickets of one crossing pass (forces.crossing_pair_share): its
+    # runs, and one claim past them per task
+    tickets_per_pass = (scratch.crossing.shape[0] + PAIR_RUN - 1) // PAIR_RUN + tasks
+    tickets = 0
     block_displacement = scratch.block_displacement
     largest_reach = 2.0 * bodies.semi_major.max()
     offset = now.offset
@@ -441,8 +440,9 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
                                             offset_next, strain_next, heun)
         if heun:
             if crossed:
-                iterations += crossing_pair_share(task, pairs, start, bodies, params,
-                                                   scratch, spheroid, capped)
+                iterations += crossing_pair_share(task, tickets, pairs, start, bodies,
+                                                  params, scratch, spheroid, capped)
+                tickets += tickets_per_pass
                 arrivals += tasks
                 barrier(team, arrivals)
             iterations += block_forces(task, pairs, start, bodies, params, scratch,
@@ -457,8 +457,9 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
             barrier(team, arrivals)
             displacement = np.sqrt(block_displacement.max())
         if crossed:
-            iterations += crossing_pair_share(task, pairs, second, bodies, params,
-                                               scratch, spheroid, capped)
+            iterations += crossing_pair_share(task, tickets, pairs, second, bodies,
+                                              params, scratch, spheroid, capped)
+            tickets += tickets_per_pass
             arrivals += tasks
             barrier(team, arrivals)
         iterations += block_forces(task, pairs, second, bodies, params, scratch, spheroid,
@@ -627,6 +628,7 @@ def advance(max_steps, now, pairs, bodies, params, scratch, spheroid, capped, he
     if scratch.team.shape[0] > 0:
         team = scratch.team
         team[TEAM_COUNTER] = 0
+        team[TEAM_DEAL] = 0
         stage = np.int64(TEAM_HEUN_STEPS if heun else TEAM_VERLET_STEPS)
         iterations = _block_pass(stage, max_steps, pairs, now, now, bodies, params, scratch,
                                  spheroid, capped)

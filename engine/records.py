@@ -93,8 +93,15 @@ Scratch = namedtuple(
                "spin_end team")
 
 #: Words of ``Scratch.team``: the barrier counter alone in the first cache
-#: line, then the team's results (``integrate.team_task``).
+#: line (``TEAM_COUNTER``; negative after a team failed to meet), then,
+#: written by the first task at the end, the steps done and whether the list
+#: must be rebuilt (``integrate.team_task``), and the counter from which the
+#: tasks take runs of crossing pairs (``forces.crossing_pair_share``).
 TEAM_WORDS = 16
+TEAM_COUNTER = 0
+TEAM_STEPS = 8
+TEAM_REBUILD = 9
+TEAM_DEAL = 10
 
 
 def new_scratch(n, pair_count, bounds, crossing, spheroid):

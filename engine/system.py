@@ -21,7 +21,7 @@ import numpy as np
 
 from . import barrier, integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import CROSSING_ROW_COST, block_plan, elastic_energy
+from .forces import COMPUTED_CROSSING_COST, CROSSING_ROW_COST, block_plan, elastic_energy
 from .particles import Particles
 from .records import (TEAM_WORDS, Bodies, Configuration, PairList, Params, Variant,
                       new_scratch)
@@ -332,10 +332,16 @@ class System:
         key = (blocks, self.sphere_windows, teamed)
         scratch = self._block_scratch.get(key)
         if scratch is None:
-            # a pass in windows tests the crossing pairs of its rows too
+            # A pass in windows tests the crossing pairs of its rows too; a
+            # sphere pass pair by pair computes them itself, in both blocks,
+            # so none are left for a crossing pass (forces.block_forces).
             windowed = self.variant.spheroid or self.sphere_windows
+            costs = ((CROSSING_ROW_COST, 0.0) if windowed else
+                     (COMPUTED_CROSSING_COST, COMPUTED_CROSSING_COST))
             bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks,
-                                          CROSSING_ROW_COST if windowed else 0.0)
+                                          costs)
+            if not windowed:
+                crossing = crossing[:0]
             scratch = self._scratch._replace(
                 bounds=bounds, crossing=crossing, sphere_windows=self.sphere_windows,
                 block_displacement=np.zeros(blocks),

@@ -9,7 +9,7 @@ import pytest
 
 from engine import Scene, System
 from engine import integrate, specialise
-from engine.forces import CROSSING_ROW_COST, block_plan
+from engine.forces import COMPUTED_CROSSING_COST, CROSSING_ROW_COST, block_plan
 from engine.records import new_scratch
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -53,7 +53,7 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
         block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks,
-                                            CROSSING_ROW_COST)
+                                            (CROSSING_ROW_COST, 0.0))
         assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
         assert np.all(np.diff(block_bounds) >= 1)
         block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
@@ -76,23 +76,30 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
 
 
 @pytest.mark.parametrize("alpha", [1.0, 2.0])
-def test_thread_blocks_are_cut_to_equal_work(alpha):
+@pytest.mark.parametrize("costs", [(CROSSING_ROW_COST, 0.0),
+                                   (COMPUTED_CROSSING_COST, COMPUTED_CROSSING_COST)],
+                         ids=["crossing pass", "computed by both blocks"])
+def test_thread_blocks_are_cut_to_equal_work(alpha, costs):
     """Pairs are listed in the row of their lower-numbered member, so the
     first of two blocks of equal size holds every crossing pair in its rows,
     and a pass in windows tests them once more. ``block_plan`` cuts where
-    each block's work, an own pair counting 1 and a crossing pair in its
-    rows ``CROSSING_ROW_COST``, is equal, to within 2 % of the total."""
+    each block's work, an own pair counting 1 and a crossing pair
+    ``costs[0]`` in its rows and ``costs[1]`` in the other member's block,
+    is equal, to within 2 % of the total."""
     system = _run(SPHERES.replace(N=1024, alpha=alpha, phi=0.65), 20, 1)
     first, partner = system._first, system.partner
     for blocks in (2, 3):
-        bounds, crossing = block_plan(first, partner, 1024, blocks, CROSSING_ROW_COST)
+        bounds, crossing = block_plan(first, partner, 1024, blocks, costs)
         block_of = np.searchsorted(bounds, np.arange(1024), side="right") - 1
         own = block_of[first] == block_of[partner]
-        work = np.bincount(block_of[first], weights=np.where(own, 1.0, CROSSING_ROW_COST),
-                           minlength=blocks)
+        work = (np.bincount(block_of[first], weights=np.where(own, 1.0, costs[0]),
+                            minlength=blocks)
+                + np.bincount(block_of[partner], weights=np.where(own, 0.0, costs[1]),
+                              minlength=blocks))
         assert work.max() - work.min() < 0.02 * work.sum(), (blocks, work)
-        equal = np.diff(np.linspace(0, 1024, blocks + 1).round()).astype(int)
-        assert not np.array_equal(np.diff(bounds), equal)  # not the equal cut
+        if costs[1] == 0.0:
+            equal = np.diff(np.linspace(0, 1024, blocks + 1).round()).astype(int)
+            assert not np.array_equal(np.diff(bounds), equal)  # not the equal cut
         assert np.array_equal(crossing, np.flatnonzero(~own))
 
 
