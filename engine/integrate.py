@@ -30,7 +30,8 @@ particles, and the same task then moves those particles (and updates their
 symmetry axes and largest non-affine displacement). All steps of a call run
 in one parallel loop, one task per block, whose tasks wait for one another
 at a barrier (``engine.barrier``) between the stages that need each other's
-results: four a Heun step, three a Verlet step (``team_task``). Without a
+results: four a Heun step, three a Verlet step, two for spheres whose blocks
+compute their crossing pairs themselves (``team_task``). Without a
 team (a threading layer that may run two tasks on one thread) each stage
 is a parallel loop of its own: a Heun step is four, Verlet's three.
 
@@ -408,9 +409,10 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
         crossing pairs at the start | own pairs, predictor | crossing pairs
         at the predicted state | own pairs, corrector |
 
-    (``|`` a barrier; the first and third only where pairs cross blocks;
-    the crossing pairs dealt to the tasks as they come free,
-    ``forces.crossing_pair_share``). Verlet: ``drift | crossing pairs | own pairs, kick |``. Every task reads
+    (``|`` a barrier; the crossing passes and the barriers after them only
+    where ``scratch.crossing`` lists pairs, not for spheres pair by pair,
+    whose blocks compute them in ``block_forces``; the crossing pairs dealt
+    to the tasks as they come free, ``forces.crossing_pair_share``). Verlet: ``drift | crossing pairs | own pairs, kick |``. Every task reads
     the blocks' displacements after the barrier that follows their writes,
     and the next write comes after another barrier, so all tasks stop at the
     same step when the list must be rebuilt; the first task writes the steps
