@@ -82,29 +82,30 @@ speeds:
   particle_steps_per_second: 2090000.0
   size_bench_speed: 2946000.0
   size_ratio: 0.7704
-thread_command: 'python -m analysis thread-speedup /work/notes/s24/threads.jsonl --speed-file workflow/engine_speed.yaml
+thread_command: 'python -m analysis thread-speedup /work/notes/s25/threads.jsonl --speed-file workflow/engine_speed.yaml
   --machine AMD EPYC Zen 5 (family 26; 2 vCPUs, KVM; 2-thread speed varies with the host''s phases, and
   the two vCPUs shared one core''s vector units in part of the runs: docs/performance.md), numba 0.68.1,
-  threading layer omp, team step; six rounds of 1 then 2 threads, mean of each --command for r in 1 2
-  3 4 5 6; do for t in 1 2; do NUMBA_NUM_THREADS=$t python -m engine bench --alpha 1.0 --alpha 1.02 --alpha
-  2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --threads $t --warmup-strain 0.05 --seconds 3; done; done >
-  BENCH.jsonl'
+  threading layer omp, team step, crossing runs dealt, sphere crossing pairs computed in both blocks;
+  six rounds of 1 then 2 threads, mean of each --command for r in 1 2 3 4 5 6; do for t in 1 2; do NUMBA_NUM_THREADS=$t
+  python -m engine bench --alpha 1.0 --alpha 1.02 --alpha 2.0 --N 1024 --phi 0.652 --gammadot 1e-4 --threads
+  $t --warmup-strain 0.05 --seconds 3; done; done > BENCH.jsonl'
 thread_machine: 'AMD EPYC Zen 5 (family 26; 2 vCPUs, KVM; 2-thread speed varies with the host''s phases,
   and the two vCPUs shared one core''s vector units in part of the runs: docs/performance.md), numba 0.68.1,
-  threading layer omp, team step; six rounds of 1 then 2 threads, mean of each'
+  threading layer omp, team step, crossing runs dealt, sphere crossing pairs computed in both blocks;
+  six rounds of 1 then 2 threads, mean of each'
 thread_speedups:
 - alpha: 1.0
   integrator: heun
   N: 1024
   threads: 2
-  speedup: 1.3
+  speedup: 1.51
 - alpha: 1.02
   integrator: heun
   N: 1024
   threads: 2
-  speedup: 1.5
+  speedup: 1.53
 - alpha: 2.0
   integrator: heun
   N: 1024
   threads: 2
-  speedup: 1.47
+  speedup: 1.45
