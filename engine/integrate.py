@@ -57,6 +57,7 @@ from .forces import (PAIR_RUN, block_forces, chunk_forces, cross_block_pair_forc
                      crossing_pair_share, sum_pair_forces, zero_totals)
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
+from .prefetch import prefetch_rows
 from .records import TEAM_COUNTER, TEAM_DEAL, TEAM_REBUILD, TEAM_STEPS, Configuration
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
@@ -536,13 +537,31 @@ def _block_pass(stage, max_steps, pairs, now, predicted, bodies, params, scratch
 # which are all ahead of ``c``.
 
 
+@kernel(inline="always")
+def prefetch_chunk(chunk, bounds, config, spheroid):
+    """Prefetch what a force pass reads of the particles of chunk ``chunk``
+    (of ``bounds``) in ``config``: positions, velocities, angular
+    velocities, and for spheroids the symmetry axes."""
+    start, end = bounds[chunk], bounds[chunk + 1]
+    prefetch_rows(config.pos, start, end)
+    prefetch_rows(config.vel, start, end)
+    prefetch_rows(config.omega, start, end)
+    if spheroid:
+        prefetch_rows(config.axis, start, end)
+
+
 @kernel
 def _pipelined_heun_step(pairs, now, predicted, bodies, params, scratch, spheroid,
                          capped):
     """One Heun step over the chunks ``scratch.bounds``: the forces at the
     start and the predictor of chunk ``s``, then the forces at the predicted
     state and the corrector of chunk ``s - lag``. Returns solver
-    iterations."""
+    iterations.
+
+    The first pass reads a particle first as the partner of one up to
+    ``lag`` chunks behind it, so the state of chunk ``s + lag`` is
+    prefetched before chunk ``s`` is worked on (``engine.prefetch``); the
+    second pass finds the predicted state the predictor has just written."""
     force, torque = now.force, now.torque
     force_p, torque_p = predicted.force, predicted.torque
     bounds, lag = scratch.bounds, scratch.lag
@@ -550,10 +569,12 @@ def _pipelined_heun_step(pairs, now, predicted, bodies, params, scratch, spheroi
     iterations = 0
     for chunk in range(min(lag, chunks)):
         zero_totals(chunk, bounds, force, torque)
+        prefetch_chunk(chunk, bounds, now, spheroid)
     for stage in range(chunks + lag):
         if stage < chunks:
             if stage + lag < chunks:
                 zero_totals(stage + lag, bounds, force, torque)
+                prefetch_chunk(stage + lag, bounds, now, spheroid)
             iterations += chunk_forces(stage, pairs, now, bodies, params, scratch,
                                        spheroid, capped)
             heun_predict(stage, now, predicted, bodies, params, scratch, spheroid)

@@ -182,3 +182,21 @@ def test_the_chunk_pass_is_loaded_before_the_step_that_calls_it(monkeypatch):
     system.advance_steps(2)
     assert forces.chunk_forces in requested and integrate.advance in requested
     assert requested.index(forces.chunk_forces) < requested.index(integrate.advance)
+
+
+def test_prefetching_compiles_here_and_changes_no_value():
+    """``engine.prefetch`` emits an LLVM instruction numba has no words for:
+    it must compile for this host's CPU, for empty, odd and even ranges,
+    and leave the array as it was (the step's bits: the tests above)."""
+    from engine.prefetch import prefetch_rows
+
+    @numba.njit
+    def prefetch_then_sum(array, start, end):
+        prefetch_rows(array, start, end)
+        return array[start:end].sum()
+
+    rows = np.arange(21.0).reshape(7, 3)
+    before = rows.copy()
+    for start, end in ((0, 0), (2, 3), (1, 6), (0, 7)):
+        assert prefetch_then_sum(rows, start, end) == before[start:end].sum()
+    assert np.array_equal(rows, before)
