@@ -50,9 +50,18 @@ def pair_separation(k, first, partner, pos, axis, semi_major, semi_minor, box_le
     The per-pair helpers take the arrays of the records (``engine.records``)
     one by one, unpacked by the kernel that loops over the pairs: a record
     field read inside the pair loop costs numba an atomic reference count
-    increment and decrement per array and pair (docs/performance.md)."""
-    i = first[k]
-    j = partner[k]
+    increment and decrement per array and pair (docs/performance.md).
+
+    A particle index read from the pair list is made unsigned
+    (``np.uint64``) here and in every pair loop before it indexes an array:
+    numba wraps a negative signed index around, a shift, a mask and an add
+    per array and index, which an unsigned one does without (the sphere
+    step at ``N = 1024`` ran 8 % faster; docs/performance.md, "Unsigned
+    particle indices"). Compare it with a block's bounds signed, as read
+    (``partner[k] >= end``): numba compares an unsigned with a signed
+    integer as float64."""
+    i = np.uint64(first[k])
+    j = np.uint64(partner[k])
     rx, ry, rz, image_y = minimum_image(pos[i, 0], pos[i, 1], pos[i, 2],
                                         pos[j, 0], pos[j, 1], pos[j, 2],
                                         box_length, offset)
@@ -85,8 +94,8 @@ def pair_contact(k, first, partner, pos, axis, semi_major, semi_minor, pair_lam,
                                                 spheroid)
     if not near:
         return (np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rx, ry, rz, image_y, 0)
-    i = first[k]
-    j = partner[k]
+    i = np.uint64(first[k])
+    j = np.uint64(partner[k])
     if spheroid:
         (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
             (rx, ry, rz), (axis[i, 0], axis[i, 1], axis[i, 2]),
@@ -353,7 +362,7 @@ def crossing_pair_share(share, first_ticket, pairs, config, bodies, params, scra
                                         semi_minor, pair_lam, params, offset, False)
                 if geometry[0] < 1.0:
                     store_pair_terms(k, contact_force_torques(
-                        first[k], partner[k], geometry, vel, omega, shear_velocity,
+                        np.uint64(first[k]), np.uint64(partner[k]), geometry, vel, omega, shear_velocity,
                         params, capped), touching, pair_force, pair_torque_i,
                         pair_torque_j)
         if spheroid:
@@ -364,7 +373,7 @@ def crossing_pair_share(share, first_ticket, pairs, config, bodies, params, scra
                 iterations_total += geometry[11]
                 if geometry[0] < 1.0:
                     store_pair_terms(k, contact_force_torques(
-                        first[k], partner[k], geometry, vel, omega, shear_velocity,
+                        np.uint64(first[k]), np.uint64(partner[k]), geometry, vel, omega, shear_velocity,
                         params, capped), touching, pair_force, pair_torque_i,
                         pair_torque_j)
         run = fetch_add(team, TEAM_DEAL, 1) - first_ticket if dealt else run + shares
@@ -502,8 +511,8 @@ def solve_listed_pairs(solves, pairs, config, bodies, params, lanes):
     tolerance = params.tolerance
     for m in range(solves):
         k = solve[m]
-        i = first[k]
-        j = partner[k]
+        i = np.uint64(first[k])
+        j = np.uint64(partner[k])
         for d in range(3):
             window[WINDOW_AXIS_I + d, m] = axis[i, d]
             window[WINDOW_AXIS_J + d, m] = axis[j, d]
@@ -516,8 +525,8 @@ def solve_listed_pairs(solves, pairs, config, bodies, params, lanes):
     for m in range(solves):
         if outcome[m] == 0:
             k = solve[m]
-            i = first[k]
-            j = partner[k]
+            i = np.uint64(first[k])
+            j = np.uint64(partner[k])
             (delta, gx, gy, gz, ax, ay, az, lam, iterations) = spheroid_contact(
                 (window[WINDOW_SEPARATION, m], window[WINDOW_SEPARATION + 1, m],
                  window[WINDOW_SEPARATION + 2, m]), (axis[i, 0], axis[i, 1], axis[i, 2]),
@@ -589,9 +598,9 @@ def own_spheroid_pairs(start, end, block_end, pairs, config, bodies, params, scr
         lane = 0
         for m in range(visits):
             k = visit[m]
-            i = first[k]
-            j = partner[k]
-            if j >= block_end:
+            i = np.uint64(first[k])
+            j = np.uint64(partner[k])
+            if partner[k] >= block_end:
                 force[i, 0] += pair_force[k, 0]
                 force[i, 1] += pair_force[k, 1]
                 force[i, 2] += pair_force[k, 2]
@@ -664,9 +673,9 @@ def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scrat
             visits += (own & near) | ((not own) & touching[k])
         for m in range(visits):
             k = visit[m]
-            i = first[k]
-            j = partner[k]
-            if j >= block_end:
+            i = np.uint64(first[k])
+            j = np.uint64(partner[k])
+            if partner[k] >= block_end:
                 force[i, 0] += pair_force[k, 0]
                 force[i, 1] += pair_force[k, 1]
                 force[i, 2] += pair_force[k, 2]
@@ -722,7 +731,8 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
                 geometry = pair_contact(k, first, partner, pos, axis, semi_major,
                                         semi_minor, pair_lam, params, offset, False)
                 if geometry[0] < 1.0:
-                    terms = contact_force_torques(first[k], p, geometry, vel, omega,
+                    terms = contact_force_torques(np.uint64(first[k]), np.uint64(p),
+                                                  geometry, vel, omega,
                                                   shear_velocity, params, capped)
                     fx -= terms[0]
                     fy -= terms[1]
@@ -750,11 +760,11 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
         return own_sphere_pairs(start, end, end, pairs, config, bodies, params, scratch,
                                 capped)
     for k in range(pairs.row_start[start], pairs.row_start[end]):
-        i = first[k]
-        j = partner[k]
+        i = np.uint64(first[k])
+        j = np.uint64(partner[k])
         # Two calls of the contact, not one before a branch on the block:
         # that form ran one thread 6-9 % slower (tests/tree_ab_bench.py).
-        if j >= end:
+        if partner[k] >= end:
             # a crossing pair: its other member's block adds its half
             geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
                                     pair_lam, params, offset, False)
@@ -807,8 +817,8 @@ def chunk_forces(chunk, pairs, config, bodies, params, scratch, spheroid, capped
     shear_velocity = params.gammadot * params.box_length
     iterations_total = 0
     for k in range(pairs.row_start[start], pairs.row_start[end]):
-        i = first[k]
-        j = partner[k]
+        i = np.uint64(first[k])
+        j = np.uint64(partner[k])
         geometry = pair_contact(k, first, partner, pos, axis, semi_major, semi_minor,
                                 pair_lam, params, offset, spheroid)
         iterations_total += geometry[11]
