@@ -170,7 +170,7 @@ def heun_predict(block, now, predicted, bodies, params, scratch, spheroid):
     mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
                                                bodies.inertia_transverse)
     dt = params.dt
-    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
+    for i in range(np.uint64(scratch.bounds[block]), np.uint64(scratch.bounds[block + 1])):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             pos_p[i, d] = pos[i, d] + dt * vel[i, d]
@@ -222,7 +222,7 @@ def heun_correct(block, now, predicted, bodies, params, scratch, build_pos, sphe
     strain_since_build = predicted.strain
     half = 0.5 * params.dt
     largest = 0.0
-    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
+    for i in range(np.uint64(scratch.bounds[block]), np.uint64(scratch.bounds[block + 1])):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             pos[i, d] += half * (vel[i, d] + vel_p[i, d])
@@ -279,7 +279,7 @@ def verlet_first_half(block, now, predicted, bodies, params, scratch, build_pos,
     dt = params.dt
     half = 0.5 * dt
     largest = 0.0
-    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
+    for i in range(np.uint64(scratch.bounds[block]), np.uint64(scratch.bounds[block + 1])):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             accel = force[i, d] * inv_m
@@ -320,7 +320,7 @@ def verlet_second_half(block, now, bodies, params, scratch, spheroid):
     mass, inertia_axial, inertia_transverse = (bodies.mass, bodies.inertia_axial,
                                                bodies.inertia_transverse)
     half = 0.5 * params.dt
-    for i in range(scratch.bounds[block], scratch.bounds[block + 1]):
+    for i in range(np.uint64(scratch.bounds[block]), np.uint64(scratch.bounds[block + 1])):
         inv_m = 1.0 / mass[i]
         for d in range(3):
             vel[i, d] += half * force[i, d] * inv_m
