@@ -83,14 +83,44 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset, grid,
             for dcx in range(-1, 2):
                 cx = (cx0 + dcx) % cells
                 cell = (cx * cells + cy) * cells + cz
+                # Without a branch: whether a candidate is kept is a coin toss
+                # that a branch would mispredict about every other time; a
+                # dropped one is overwritten by the next (``out`` has room
+                # for every particle).
                 for m in range(cell_start[cell], cell_start[cell + 1]):
                     j = cell_members[m]
-                    if j <= i:
-                        continue
-                    if _in_reach(i, j, pos, bounding_radius, skin, box_length, offset):
-                        out[count] = j
-                        count += 1
+                    out[count] = j
+                    count += (j > i) & _in_reach(i, j, pos, bounding_radius, skin,
+                                                 box_length, offset)
     return count
+
+
+@kernel(inline="always")
+def _sort_row(values, start, end):
+    """Sort ``values[start:end]`` in place, increasingly (insertion sort:
+    a row holds a few tens of partners at most, and no copy is made)."""
+    for a in range(start + 1, end):
+        value = values[a]
+        b = a - 1
+        while b >= start and values[b] > value:
+            values[b + 1] = values[b]
+            b -= 1
+        values[b + 1] = value
+
+
+@kernel(inline="always")
+def _sort_row_carrying(values, carried, start, end):
+    """``_sort_row``, moving ``carried[start:end]`` along with the values."""
+    for a in range(start + 1, end):
+        value = values[a]
+        carried_value = carried[a]
+        b = a - 1
+        while b >= start and values[b] > value:
+            values[b + 1] = values[b]
+            carried[b + 1] = carried[b]
+            b -= 1
+        values[b + 1] = value
+        carried[b + 1] = carried_value
 
 
 @kernel
@@ -157,7 +187,8 @@ def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force)
             grown = np.empty(capacity, dtype=np.int64)
             grown[:total] = partner[:total]
             partner = grown
-        partner[total:total + count] = np.sort(scratch[:count])
+        partner[total:total + count] = scratch[:count]
+        _sort_row(partner, total, total + count)
         total += count
         row_start[i + 1] = total
     return row_start, partner[:total].copy()
@@ -309,6 +340,7 @@ def species_order(pos, box_length):
     return order
 
 
+@kernel
 def renumber_pairs(row_start, partner, lam, order):
     """The pair list ``(row_start, partner)`` with its warm starts ``lam``
     after the renumbering ``order`` (``species_order``: new ``m`` is old
@@ -320,15 +352,33 @@ def renumber_pairs(row_start, partner, lam, order):
     pair ``(B, A)`` at ``lam`` is that of ``(A, B)`` at ``1 - lam``
     (docs/model.md, section 3)."""
     n = row_start.shape[0] - 1
+    pairs = partner.shape[0]
     new_number = np.empty(n, dtype=np.int64)
-    new_number[order] = np.arange(n)
-    a = new_number[np.repeat(np.arange(n), np.diff(row_start))]
-    b = new_number[partner]
-    swapped = a > b
-    low = np.where(swapped, b, a)
-    high = np.where(swapped, a, b)
-    values = np.where(swapped, 1.0 - lam, lam)
-    by_row = np.lexsort((high, low))
+    for m in range(n):
+        new_number[order[m]] = m
+    # Each pair goes to the row of its lower new number (a counting sort by
+    # row); the rows are then sorted by partner. A pair appears once, so
+    # this is the order of a lexicographic sort by (row, partner).
+    low = np.empty(pairs, dtype=np.int64)
     new_row_start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(low, minlength=n), out=new_row_start[1:])
-    return new_row_start, high[by_row], values[by_row]
+    for i in range(n):
+        a = new_number[i]
+        for k in range(row_start[i], row_start[i + 1]):
+            low[k] = min(a, new_number[partner[k]])
+            new_row_start[low[k] + 1] += 1
+    for i in range(n):
+        new_row_start[i + 1] += new_row_start[i]
+    fill = new_row_start[:-1].copy()
+    new_partner = np.empty(pairs, dtype=np.int64)
+    new_lam = np.empty(pairs)
+    for i in range(n):
+        a = new_number[i]
+        for k in range(row_start[i], row_start[i + 1]):
+            b = new_number[partner[k]]
+            place = fill[low[k]]
+            fill[low[k]] += 1
+            new_partner[place] = max(a, b)
+            new_lam[place] = 1.0 - lam[k] if a > b else lam[k]
+    for i in range(n):
+        _sort_row_carrying(new_partner, new_lam, new_row_start[i], new_row_start[i + 1])
+    return new_row_start, new_partner, new_lam
