@@ -96,30 +96,20 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset, grid,
 
 
 @kernel(inline="always")
-def _sort_row(values, start, end):
-    """Sort ``values[start:end]`` in place, increasingly (insertion sort:
-    a row holds a few tens of partners at most, and no copy is made)."""
+def _sort_row(keys, carried, start, end):
+    """Sort ``keys[start:end]`` in place, increasingly, moving
+    ``carried[start:end]`` along (insertion sort: a row holds a few tens of
+    partners at most, and no copy is made). ``carried`` may be ``keys``
+    itself, to sort the keys alone: each element is read before it moves."""
     for a in range(start + 1, end):
-        value = values[a]
-        b = a - 1
-        while b >= start and values[b] > value:
-            values[b + 1] = values[b]
-            b -= 1
-        values[b + 1] = value
-
-
-@kernel(inline="always")
-def _sort_row_carrying(values, carried, start, end):
-    """``_sort_row``, moving ``carried[start:end]`` along with the values."""
-    for a in range(start + 1, end):
-        value = values[a]
+        key = keys[a]
         carried_value = carried[a]
         b = a - 1
-        while b >= start and values[b] > value:
-            values[b + 1] = values[b]
+        while b >= start and keys[b] > key:
+            keys[b + 1] = keys[b]
             carried[b + 1] = carried[b]
             b -= 1
-        values[b + 1] = value
+        keys[b + 1] = key
         carried[b + 1] = carried_value
 
 
@@ -188,7 +178,7 @@ def build_pair_list(pos, bounding_radius, skin, box_length, offset, brute_force)
             grown[:total] = partner[:total]
             partner = grown
         partner[total:total + count] = scratch[:count]
-        _sort_row(partner, total, total + count)
+        _sort_row(partner, partner, total, total + count)
         total += count
         row_start[i + 1] = total
     return row_start, partner[:total].copy()
@@ -380,5 +370,5 @@ def renumber_pairs(row_start, partner, lam, order):
             new_partner[place] = max(a, b)
             new_lam[place] = 1.0 - lam[k] if a > b else lam[k]
     for i in range(n):
-        _sort_row_carrying(new_partner, new_lam, new_row_start[i], new_row_start[i + 1])
+        _sort_row(new_partner, new_lam, new_row_start[i], new_row_start[i + 1])
     return new_row_start, new_partner, new_lam
