@@ -79,20 +79,46 @@ def _candidate_partners(i, pos, bounding_radius, skin, box_length, offset, grid,
         x_search -= box_length * np.floor(x_search / box_length)
         cx0 = _cell_of(x_search, cell_width, cells)
         for dcz in range(-1, 2):
-            cz = (cz0 + dcz) % cells
+            cz = _wrap_cell(cz0 + dcz, cells)
             for dcx in range(-1, 2):
-                cx = (cx0 + dcx) % cells
+                cx = _wrap_cell(cx0 + dcx, cells)
                 cell = (cx * cells + cy) * cells + cz
+                # A cell's members are in increasing order: those above i
+                # are the cell's last ones.
+                end = cell_start[cell + 1]
                 # Without a branch: whether a candidate is kept is a coin toss
                 # that a branch would mispredict about every other time; a
                 # dropped one is overwritten by the next (``out`` has room
                 # for every particle).
-                for m in range(cell_start[cell], cell_start[cell + 1]):
+                for m in range(_first_above(cell_members, cell_start[cell], end, i), end):
                     j = cell_members[m]
                     out[count] = j
-                    count += (j > i) & _in_reach(i, j, pos, bounding_radius, skin,
-                                                 box_length, offset)
+                    count += _in_reach(i, j, pos, bounding_radius, skin, box_length, offset)
     return count
+
+
+@kernel(inline="always")
+def _wrap_cell(c, cells):
+    """``c`` in ``-1 .. cells`` taken periodically into ``0 .. cells - 1``
+    (a comparison where ``%`` would divide)."""
+    if c < 0:
+        return c + cells
+    if c >= cells:
+        return c - cells
+    return c
+
+
+@kernel(inline="always")
+def _first_above(values, start, end, i):
+    """The first index ``m`` of ``values[start:end]`` (increasing) with
+    ``values[m] > i`` (``end`` if none), by bisection."""
+    while start < end:
+        middle = (start + end) >> 1
+        if values[middle] > i:
+            end = middle
+        else:
+            start = middle + 1
+    return start
 
 
 @kernel(inline="always")
