@@ -151,6 +151,8 @@ def _engine_speed(args):
     with open(args.bench) as handle:
         document = cost.speed_document(handle, args.command, args.machine, size_lines,
                                        args.size_command)
+    kept = _kept_thread_speedups(args.out)
+    document.update(kept)
     header = ("# Measured engine speed: particle-steps per CPU second, one thread.\n"
               "# Used by the run-time estimates (workflow/rules/cluster.smk) and by\n"
               "# `snakemake estimate`. Regenerate (docs/performance.md):\n"
@@ -160,6 +162,28 @@ def _engine_speed(args):
     with open(args.out, "w") as handle:
         handle.write(text)
     print(f"wrote {len(document['speeds'])} speeds into {args.out}")
+    if kept:
+        print(f"kept its {len(kept['thread_speedups'])} thread speed-ups, measured on "
+              f"{kept.get('thread_machine', 'a machine it does not name')}; measure them "
+              "again with python -m analysis thread-speedup (docs/performance.md)")
+
+
+def _kept_thread_speedups(path):
+    """The thread speed-ups (``thread_*`` keys) of the speed file at
+    ``path``, if there is one: re-measuring the one-thread speeds keeps
+    them, as ``thread-speedup`` keeps the one-thread speeds."""
+    import os
+
+    import yaml
+
+    if not os.path.exists(path):
+        return {}
+    with open(path) as handle:
+        previous = yaml.safe_load(handle) or {}
+    if not isinstance(previous, dict) or "thread_speedups" not in previous:
+        return {}
+    return {key: previous[key] for key in ("thread_command", "thread_machine",
+                                           "thread_speedups") if key in previous}
 
 
 def _thread_speedup(args):

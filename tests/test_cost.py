@@ -95,6 +95,33 @@ def test_thread_speedups_from_bench_lines_and_the_speed_file(tmp_path):
         cost.load_speed(path)
 
 
+def test_measuring_one_thread_again_keeps_the_thread_speedups(tmp_path, capsys):
+    """``engine-speed --out`` over an existing speed file keeps its thread
+    speed-ups (and says so); the one-thread rows are the new ones."""
+    from analysis.__main__ import main
+
+    def bench(speed):
+        path = tmp_path / "bench.jsonl"
+        path.write_text("\n".join(json.dumps({"alpha": a, "integrator": "heun", "N": 1024,
+                                              "threads": t, "particle_steps_per_second": v})
+                                  for a, t, v in ((1.0, 1, speed), (1.0, 2, 1.5 * speed),
+                                                  (2.0, 1, speed / 4), (2.0, 2, speed / 2)))
+                        + "\n")
+        return str(path)
+
+    out = tmp_path / "speed.yaml"
+    main(["engine-speed", bench(4e6), "--command", "c", "--machine", "m", "--out", str(out)])
+    assert "thread speed-ups" not in capsys.readouterr().out
+    main(["thread-speedup", bench(4e6), "--command", "t", "--machine", "two threads here",
+          "--speed-file", str(out)])
+    main(["engine-speed", bench(8e6), "--command", "c", "--machine", "m", "--out", str(out)])
+    assert "kept its 2 thread speed-ups, measured on two threads here" in \
+        capsys.readouterr().out
+    speed = cost.load_speed(out)
+    assert speed.speed(1.0, "heun") == 8e6
+    assert speed.speedup(1.0, "heun", 2) == 1.5 and speed.speedup(2.0, "heun", 2) == 2.0
+
+
 def test_speed_rows_without_N_take_the_context_N():
     speed = cost.EngineSpeed(((1.0, "heun", 4e6),), {"context": {"N": 2048}})
     assert speed.rows == ((1.0, "heun", 4e6, 2048),)
