@@ -192,7 +192,8 @@ def _thread_speedup(args):
     from . import cost
 
     with open(args.bench) as handle:
-        rows = cost.thread_speedups(handle)
+        lines = handle.readlines()
+    rows = cost.thread_speedups(lines)
     with open(args.speed_file) as handle:
         text = handle.read()
     header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
@@ -204,6 +205,18 @@ def _thread_speedup(args):
         handle.write(header + yaml.safe_dump(document, sort_keys=False, width=100))
     cost.load_speed(args.speed_file)
     print(f"wrote {len(rows)} thread speed-ups into {args.speed_file}")
+    rounds = cost.thread_speedup_rounds(lines)
+    for row in rows:
+        single = rounds[(row["alpha"], row["integrator"], row["N"], row["threads"])]
+        line = (f"  alpha {row['alpha']:g} {row['integrator']} N {row['N']}, "
+                f"{row['threads']} threads: {row['speedup']:.3g} (single rounds "
+                f"{min(single):.2f}-{max(single):.2f})")
+        if max(single) > cost.THREAD_ROUND_SPREAD * min(single):
+            line += (": the rounds differ by more than "
+                     f"{cost.THREAD_ROUND_SPREAD - 1:.0%}, so the machine's speed changed "
+                     "during the runs; measure again on a quiet machine "
+                     "(docs/performance.md, \"Re-measuring the speed file\")")
+        print(line)
 
 
 def _compare(args):

@@ -258,6 +258,30 @@ def thread_speedups(bench_lines):
     return rows
 
 
+#: Single rounds of the thread command whose speed-ups differ by more than
+#: this factor are reported as a machine that changed speed during the runs
+#: (a shared host: docs/performance.md, "Current speed").
+THREAD_ROUND_SPREAD = 1.4
+
+
+def thread_speedup_rounds(bench_lines):
+    """``{(alpha, integrator, N, threads): [speed-up of each round]}`` from
+    the same lines as ``thread_speedups``: the ``r``-th measurement at
+    ``threads`` over the ``r``-th at one thread (the rounds of the thread
+    command alternate one and several threads), as many rounds as both
+    have. Their spread says whether the machine kept its speed through the
+    runs."""
+    measured = {}
+    for record in _bench_records(bench_lines):
+        key = (float(record["alpha"]), str(record["integrator"]),
+               int(record.get("N", REFERENCE_N)))
+        measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
+            float(record["particle_steps_per_second"]))
+    return {(*key, n): [several / one for one, several in zip(by_threads[1], speeds)]
+            for key, by_threads in sorted(measured.items()) if 1 in by_threads
+            for n, speeds in sorted(by_threads.items()) if n > 1}
+
+
 def _bench_records(lines):
     """The JSON records of ``engine bench`` output (other lines skipped)."""
     for line in lines:

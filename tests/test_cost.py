@@ -122,6 +122,35 @@ def test_measuring_one_thread_again_keeps_the_thread_speedups(tmp_path, capsys):
     assert speed.speedup(1.0, "heun", 2) == 1.5 and speed.speedup(2.0, "heun", 2) == 2.0
 
 
+def test_thread_rounds_are_paired_in_order_and_a_changing_machine_is_reported(
+        tmp_path, capsys):
+    from analysis.__main__ import main
+
+    speeds = ((1, 4e6), (2, 6e6), (1, 4e6), (2, 7e6), (1, 5e6), (2, 4e6))
+    lines = [json.dumps({"alpha": 1.02, "integrator": "heun", "N": 1024, "threads": t,
+                         "particle_steps_per_second": v}) for t, v in speeds]
+    assert cost.thread_speedup_rounds(lines) == {
+        (1.02, "heun", 1024, 2): [pytest.approx(1.5), pytest.approx(1.75),
+                                   pytest.approx(0.8)]}
+    bench = tmp_path / "threads.jsonl"
+    out = tmp_path / "speed.yaml"
+    out.write_text("speeds: [{alpha: 1.02, integrator: heun, N: 1024, "
+                   "particle_steps_per_second: 1.0e6}]\n")
+    bench.write_text("\n".join(lines) + "\n")
+    main(["thread-speedup", str(bench), "--command", "c", "--machine", "m",
+          "--speed-file", str(out)])
+    printed = capsys.readouterr().out
+    assert "single rounds 0.80-1.75" in printed and "machine's speed changed" in printed
+    steady = [json.dumps({"alpha": 1.02, "integrator": "heun", "N": 1024, "threads": t,
+                          "particle_steps_per_second": v})
+              for t, v in ((1, 4e6), (2, 6e6), (1, 4e6), (2, 6.4e6))]
+    bench.write_text("\n".join(steady) + "\n")
+    main(["thread-speedup", str(bench), "--command", "c", "--machine", "m",
+          "--speed-file", str(out)])
+    printed = capsys.readouterr().out
+    assert "single rounds 1.50-1.60" in printed and "changed" not in printed
+
+
 def test_speed_rows_without_N_take_the_context_N():
     speed = cost.EngineSpeed(((1.0, "heun", 4e6),), {"context": {"N": 2048}})
     assert speed.rows == ((1.0, "heun", 4e6, 2048),)
