@@ -238,14 +238,8 @@ def thread_speedups(bench_lines):
     """``[{alpha, integrator, N, threads, speedup}]`` from ``engine bench``
     JSON lines of one run at one and at several threads: per (alpha,
     integrator, N) the mean speed at each thread count over the mean at one."""
-    measured = {}
-    for record in _bench_records(bench_lines):
-        key = (float(record["alpha"]), str(record["integrator"]),
-               int(record.get("N", REFERENCE_N)))
-        measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
-            float(record["particle_steps_per_second"]))
     rows = []
-    for (alpha, integrator, N), by_threads in sorted(measured.items()):
+    for (alpha, integrator, N), by_threads in _speeds_by_threads(bench_lines):
         if 1 not in by_threads:
             continue
         one = float(np.mean(by_threads[1]))
@@ -271,15 +265,21 @@ def thread_speedup_rounds(bench_lines):
     command alternate one and several threads), as many rounds as both
     have. Their spread says whether the machine kept its speed through the
     runs."""
+    return {(*key, n): [several / one for one, several in zip(by_threads[1], speeds)]
+            for key, by_threads in _speeds_by_threads(bench_lines) if 1 in by_threads
+            for n, speeds in sorted(by_threads.items()) if n > 1}
+
+
+def _speeds_by_threads(bench_lines):
+    """``[((alpha, integrator, N), {threads: [speeds in order]})]``, sorted,
+    of ``engine bench`` JSON lines."""
     measured = {}
     for record in _bench_records(bench_lines):
         key = (float(record["alpha"]), str(record["integrator"]),
                int(record.get("N", REFERENCE_N)))
         measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
             float(record["particle_steps_per_second"]))
-    return {(*key, n): [several / one for one, several in zip(by_threads[1], speeds)]
-            for key, by_threads in sorted(measured.items()) if 1 in by_threads
-            for n, speeds in sorted(by_threads.items()) if n > 1}
+    return sorted(measured.items())
 
 
 def _bench_records(lines):
