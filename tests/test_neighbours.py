@@ -104,6 +104,20 @@ def test_list_equals_brute_force(alpha, phi, N, fraction):
         assert len(expected) > N      # a meaningful number of pairs
 
 
+def test_first_member_above_a_particle_by_bisection():
+    """The cell search starts each cell at its first member above ``i``
+    (``neighbours._first_above``): at every place of an increasing list,
+    in the whole list and in parts of it, empty ones included."""
+    from engine.neighbours import _first_above
+
+    values = np.array([2, 3, 5, 8, 13, 21], dtype=np.int64)
+    for start in range(values.shape[0] + 1):
+        for end in range(start, values.shape[0] + 1):
+            for i in range(0, 23):
+                above = [m for m in range(start, end) if values[m] > i]
+                assert _first_above(values, start, end, i) == (above[0] if above else end)
+
+
 @pytest.mark.parametrize("fraction", [0.0, 0.4, math.modf(1000.37)[0]])
 def test_list_after_rewrapping_unwrapped_positions(fraction):
     """Positions a run has carried out of the box (any image), wrapped with
