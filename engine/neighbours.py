@@ -375,13 +375,11 @@ def renumber_pairs(row_start, partner, lam, order):
     # Each pair goes to the row of its lower new number (a counting sort by
     # row); the rows are then sorted by partner. A pair appears once, so
     # this is the order of a lexicographic sort by (row, partner).
-    low = np.empty(pairs, dtype=np.int64)
     new_row_start = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
         a = new_number[i]
         for k in range(row_start[i], row_start[i + 1]):
-            low[k] = min(a, new_number[partner[k]])
-            new_row_start[low[k] + 1] += 1
+            new_row_start[min(a, new_number[partner[k]]) + 1] += 1
     for i in range(n):
         new_row_start[i + 1] += new_row_start[i]
     fill = new_row_start[:-1].copy()
@@ -391,8 +389,9 @@ def renumber_pairs(row_start, partner, lam, order):
         a = new_number[i]
         for k in range(row_start[i], row_start[i + 1]):
             b = new_number[partner[k]]
-            place = fill[low[k]]
-            fill[low[k]] += 1
+            row = min(a, b)
+            place = fill[row]
+            fill[row] += 1
             new_partner[place] = max(a, b)
             new_lam[place] = 1.0 - lam[k] if a > b else lam[k]
     for i in range(n):
