@@ -27,6 +27,13 @@ caller then runs the step the other way (``tests/test_team_step.py``).
 A waiting task spins with the CPU's pause hint for a while, then gives its
 core away (``sched_yield``) at each look, so that on a machine with more
 threads than free cores it does not hold up the task it waits for.
+
+Each task counts the time it waits at the barriers of a call, and the time
+of the whole call, in the CPU's time-stamp counter (``cycle_counter``):
+what share of a team's time went to waiting says whether its blocks were
+balanced and its threads ran at the same speed (``System.team_cycles``;
+``tests/thread_bench.py``). Two reads of the counter per barrier, a few
+tens of cycles against the microseconds of a stage.
 """
 import os
 import platform
@@ -50,6 +57,10 @@ POISON = -(1 << 62)
 _PAUSE = {"x86_64": "llvm.x86.sse2.pause", "AMD64": "llvm.x86.sse2.pause"}.get(
     platform.machine())
 _CAN_YIELD = os.name == "posix"
+#: Whether ``cycle_counter`` reads a counter: x86-64's time-stamp counter
+#: ticks at a constant rate; elsewhere LLVM's cycle counter may trap in user
+#: code (AArch64), so there it reads 0.
+_HAS_CYCLE_COUNTER = platform.machine() in ("x86_64", "AMD64")
 
 
 def _element_pointer(context, builder, array_type, array, index):
@@ -112,6 +123,19 @@ def yield_core(typingctx):
     return types.void(), codegen
 
 
+@intrinsic
+def cycle_counter(typingctx):
+    """The CPU's time-stamp counter (``llvm.readcyclecounter``, x86
+    ``rdtsc``); 0 where it has none that user code may read."""
+    def codegen(context, builder, signature, args):
+        if not _HAS_CYCLE_COUNTER:
+            return context.get_constant(types.int64, 0)
+        function = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter")
+        return builder.call(function, [])
+    return types.int64(), codegen
+
+
 @kernel(inline="always")
 def wait_a_little(looks):
     """The pause between two looks at a counter, the ``looks``-th."""
@@ -125,12 +149,15 @@ def wait_a_little(looks):
 def barrier(counter, target):
     """Arrive at a barrier of the team counting in ``counter[0]`` and wait
     until ``target`` arrivals (the team's size times the barriers passed,
-    this one included) have been counted."""
+    this one included) have been counted. Returns the counter ticks it
+    waited (``cycle_counter``)."""
+    arrived = cycle_counter()
     fetch_add(counter, 0, 1)
     looks = 0
     while load_acquire(counter, 0) < target:
         wait_a_little(looks)
         looks += 1
+    return cycle_counter() - arrived
 
 
 @kernel(inline="always")

@@ -34,6 +34,18 @@ from .system import System
 DEFAULT_ALPHAS = (1.0, 1.02, 2.0)
 
 
+def team_wait_share(ticks, ticks_before):
+    """Per task of a team (``System.team_ticks`` now and before the timed
+    steps), the share of its time spent waiting at barriers: a balanced
+    team on threads of equal speed waits little. ``None`` where no team ran
+    or the CPU has no cycle counter (``barrier.cycle_counter``)."""
+    if ticks.shape == ticks_before.shape:
+        ticks = ticks - ticks_before
+    if ticks.shape[0] == 0 or not np.all(ticks[:, 0] > 0):
+        return None
+    return [float(waited / total) for total, waited in ticks]
+
+
 def bench_scene(scene, warmup_steps=200, min_seconds=3.0, threads=None,
                 warmup_strain=0.0, breakdown=False, sample_interval=1e-3):
     """Time one scene after a warm-up of ``warmup_strain`` (and at least
@@ -58,6 +70,7 @@ def bench_scene(scene, warmup_steps=200, min_seconds=3.0, threads=None,
     evaluations_before = system.force_evaluations
     rebuilds_before = system.neighbour_rebuilds
     rebuild_seconds_before = system.rebuild_seconds
+    team_ticks_before = system.team_ticks.copy()
     t0 = time.perf_counter()
     while True:
         system.advance_steps(chunk)
@@ -87,6 +100,7 @@ def bench_scene(scene, warmup_steps=200, min_seconds=3.0, threads=None,
         "solver_iterations_per_pair_evaluation": (
             (system.solver_iterations - iterations_before)
             / max(1, evaluations * system.pair_count())),
+        "team_wait_share": team_wait_share(system.team_ticks, team_ticks_before),
     }
     if breakdown:
         from . import breakdown as phases

@@ -51,14 +51,15 @@ import numba as nb
 import numpy as np
 from numba import literally
 
-from .barrier import barrier, rendezvous
+from .barrier import barrier, cycle_counter, rendezvous
 from .box import advance_offset
 from .forces import (PAIR_RUN, block_forces, chunk_forces, cross_block_pair_forces,
                      crossing_pair_share, sum_pair_forces, zero_totals)
 from .jit import kernel
 from .neighbours import needs_rebuild, nonaffine_displacement_squared
 from .prefetch import prefetch_rows
-from .records import TEAM_COUNTER, TEAM_DEAL, TEAM_REBUILD, TEAM_STEPS, Configuration
+from .records import (TEAM_COUNTER, TEAM_DEAL, TEAM_REBUILD, TEAM_STEPS, TEAM_TASK_TICKS,
+                      TEAM_TASK_WAITED, TEAM_TASK_WORDS, TEAM_WORDS, Configuration)
 from .rotation import (normalise, quaternion_rate, rotate_by_body_angle,
                        rotate_to_body, rotate_to_lab, symmetry_axis)
 from .specialise import entry_point
@@ -417,13 +418,17 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
     the blocks' displacements after the barrier that follows their writes,
     and the next write comes after another barrier, so all tasks stop at the
     same step when the list must be rebuilt; the first task writes the steps
-    done and the rebuild flag to ``scratch.team``. Returns this task's
-    solver iterations (0, with the counter poisoned, if the team never met:
-    then no step was taken)."""
+    done and the rebuild flag to ``scratch.team``, and each task the counter
+    ticks of the call and of its waits at the barriers to words of its own
+    (``records.TEAM_TASK_WORDS``). Returns this task's solver iterations
+    (0, with the counter poisoned, if the team never met: then no step was
+    taken)."""
     team = scratch.team
     tasks = scratch.bounds.shape[0] - 1
     if not rendezvous(team, tasks):
         return 0
+    started = cycle_counter()
+    waited = 0
     arrivals = tasks
     crossed = scratch.crossing.shape[0] > 0
     # the tickets of one crossing pass (forces.crossing_pair_share): its
@@ -447,24 +452,24 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
                                                   params, scratch, spheroid, capped)
                 tickets += tickets_per_pass
                 arrivals += tasks
-                barrier(team, arrivals)
+                waited += barrier(team, arrivals)
             iterations += block_forces(task, pairs, start, bodies, params, scratch,
                                        spheroid, capped)
             heun_predict(task, start, second, bodies, params, scratch, spheroid)
             arrivals += tasks
-            barrier(team, arrivals)
+            waited += barrier(team, arrivals)
         else:
             verlet_first_half(task, start, second, bodies, params, scratch,
                               pairs.build_pos, spheroid)
             arrivals += tasks
-            barrier(team, arrivals)
+            waited += barrier(team, arrivals)
             displacement = np.sqrt(block_displacement.max())
         if crossed:
             iterations += crossing_pair_share(task, tickets, pairs, second, bodies,
                                               params, scratch, spheroid, capped)
             tickets += tickets_per_pass
             arrivals += tasks
-            barrier(team, arrivals)
+            waited += barrier(team, arrivals)
         iterations += block_forces(task, pairs, second, bodies, params, scratch, spheroid,
                                    capped)
         if heun:
@@ -473,7 +478,7 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
         else:
             verlet_second_half(task, start, bodies, params, scratch, spheroid)
         arrivals += tasks
-        barrier(team, arrivals)
+        waited += barrier(team, arrivals)
         if heun:
             displacement = np.sqrt(block_displacement.max())
         offset = offset_next
@@ -483,6 +488,9 @@ def team_task(task, max_steps, pairs, now, bodies, params, scratch, heun, sphero
             steps_done = step + 1
             rebuild = True
             break
+    words = TEAM_WORDS + TEAM_TASK_WORDS * np.int64(task)
+    team[words + TEAM_TASK_TICKS] = cycle_counter() - started
+    team[words + TEAM_TASK_WAITED] = waited
     if task == 0:
         team[TEAM_STEPS] = steps_done
         team[TEAM_REBUILD] = rebuild

@@ -82,10 +82,10 @@ Configuration = namedtuple("Configuration", "pos vel omega quat axis force torqu
 #: ``w~`` at the start (Heun) or at mid-step (Verlet), ``spin_rate``
 #: ``dw~/dt`` at the start, ``quat_rate`` (``(N, 4)``) ``dq/dt`` at the start
 #: (Heun), ``spin_end`` the Euler prediction of ``w~`` at the end of the step.
-#: ``team`` (int64 ``(TEAM_WORDS,)``, or empty): when not empty, the blocks'
-#: tasks run the steps of a call as one team that meets at barriers
-#: (``engine.barrier``; ``integrate.team_task``), with its counter and
-#: results here.
+#: ``team`` (int64 ``(TEAM_WORDS + TEAM_TASK_WORDS * blocks,)``, or empty):
+#: when not empty, the blocks' tasks run the steps of a call as one team
+#: that meets at barriers (``engine.barrier``; ``integrate.team_task``),
+#: with its counter and results here.
 Scratch = namedtuple(
     "Scratch", "bounds lag sphere_windows crossing touching pair_force "
                "pair_torque_i pair_torque_j block_displacement pos_p vel_p "
@@ -102,6 +102,12 @@ TEAM_COUNTER = 0
 TEAM_STEPS = 8
 TEAM_REBUILD = 9
 TEAM_DEAL = 10
+#: Then one cache line per task, written by that task at the end of a call:
+#: the counter ticks (``barrier.cycle_counter``) of the whole call and those
+#: it waited at barriers.
+TEAM_TASK_WORDS = 8
+TEAM_TASK_TICKS = 0
+TEAM_TASK_WAITED = 1
 
 
 def new_scratch(n, pair_count, bounds, crossing, spheroid):

@@ -23,8 +23,8 @@ from . import barrier, integrate, neighbours, specialise
 from .box import wrap_positions
 from .forces import COMPUTED_CROSSING_COST, CROSSING_ROW_COST, block_plan, elastic_energy
 from .particles import Particles
-from .records import (TEAM_WORDS, Bodies, Configuration, PairList, Params, Variant,
-                      new_scratch)
+from .records import (TEAM_TASK_TICKS, TEAM_TASK_WAITED, TEAM_TASK_WORDS, TEAM_WORDS, Bodies,
+                      Configuration, PairList, Params, Variant, new_scratch)
 from .scene import Scene
 
 #: Fraction of the skin kept in reserve for the predictor's excursion within
@@ -145,6 +145,19 @@ class System:
         #: (``integrate.team_task``), where numba's threading layer lets a
         #: team meet; set false when a team failed to.
         self.teams = barrier.layer_runs_tasks_together()
+        #: Blocks of the force sum (``forces.block_plan``): ``None`` for one
+        #: per numba thread; a number cuts the sum into that many whatever
+        #: the threads, run one after another where there are fewer threads
+        #: (what the cut itself costs, ``tests/thread_bench.py``; the same
+        #: bits).
+        self.blocks = None
+        #: Per task of a team (``integrate.team_task``), summed over the
+        #: calls since the block count last changed: the counter ticks
+        #: (``barrier.cycle_counter``) of the calls and those the task waited
+        #: at barriers. Their ratio is the share of a thread's time lost to
+        #: waiting; empty before a team ran, zeros where the CPU has no
+        #: counter.
+        self.team_ticks = np.zeros((0, 2), dtype=np.int64)
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -211,6 +224,8 @@ class System:
             done, self.offset, self.strain_since_build, rebuild, iterations = \
                 integrate.step_entry_point(*arguments)(*arguments)
             team = arguments[5].team
+            if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] >= 0:
+                self._count_team_ticks(team)
             if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] < 0:
                 # The steps were taken without the team: say so once, and
                 # do not try again.
@@ -226,6 +241,14 @@ class System:
             self._check_stable()
             if rebuild:
                 self.rebuild_neighbours(renumber=self.renumbers)
+
+    def _count_team_ticks(self, team):
+        """Add the ticks a team's call left in ``team`` to ``team_ticks``."""
+        words = team[TEAM_WORDS:].reshape(-1, TEAM_TASK_WORDS)
+        ticks = words[:, [TEAM_TASK_TICKS, TEAM_TASK_WAITED]]
+        if self.team_ticks.shape != ticks.shape:
+            self.team_ticks = np.zeros_like(ticks)
+        self.team_ticks += ticks
 
     def compile_kernels(self):
         """Compile, or load from numba's cache, the kernels ``advance_steps``
@@ -323,12 +346,17 @@ class System:
                                     np.zeros(0, dtype=np.int64), self.variant.spheroid)
         self._block_scratch = {}
 
+    def _block_count(self):
+        """Blocks of the force sum: ``blocks``, or one per numba thread."""
+        return min(self.blocks or numba.get_num_threads(), self.scene.N)
+
     def _thread_scratch(self):
         """The ``records.Scratch`` of a step with the block plan of the force
         sum for the current number of numba threads (``forces.block_plan``),
         made once per neighbour list."""
-        blocks = min(numba.get_num_threads(), self.scene.N)
-        teamed = blocks > 1 and self.teams
+        blocks = self._block_count()
+        # a team needs a thread for each of its tasks (engine.barrier)
+        teamed = 1 < blocks <= numba.get_num_threads() and self.teams
         key = (blocks, self.sphere_windows, teamed)
         scratch = self._block_scratch.get(key)
         if scratch is None:
@@ -345,7 +373,8 @@ class System:
             scratch = self._scratch._replace(
                 bounds=bounds, crossing=crossing, sphere_windows=self.sphere_windows,
                 block_displacement=np.zeros(blocks),
-                team=np.zeros(TEAM_WORDS if teamed else 0, dtype=np.int64))
+                team=np.zeros(TEAM_WORDS + TEAM_TASK_WORDS * blocks if teamed else 0,
+                              dtype=np.int64))
             self._block_scratch[key] = scratch
         return scratch
 
@@ -357,7 +386,7 @@ class System:
         which a listed pair's second member lies ahead of its first), else
         the block plan of ``_thread_scratch``. Made once per neighbour
         list."""
-        if not self.pipelines or numba.get_num_threads() > 1:
+        if not self.pipelines or self._block_count() > 1:
             return self._thread_scratch()
         key = ("pipelined", self.sphere_windows)
         scratch = self._block_scratch.get(key)

@@ -1,6 +1,8 @@
 """A step on several threads as one team (``integrate.team_task``): the same
 bits as one thread and as one parallel loop per stage, and a team that
 cannot meet falls back to the loops without losing a step."""
+import platform
+
 import numba
 import numpy as np
 import pytest
@@ -87,3 +89,40 @@ def _two_block_team(system):
         return System._thread_scratch(system)
     finally:
         numba.set_num_threads(previous)
+
+
+@needs_two_threads
+def test_a_team_counts_the_time_of_its_tasks_and_of_their_waits():
+    """Each task of a team leaves the counter ticks of a call and of its
+    waits at the barriers; ``System.team_ticks`` sums them per task. A
+    wait is part of the call, and on x86-64 (a time-stamp counter) both
+    are positive over 300 steps; where the CPU has none they read 0."""
+    team, teamed = _run(SPHEROIDS, 300, 2, teams=True)
+    assert teamed
+    ticks = team.team_ticks
+    assert ticks.shape == (2, 2)
+    assert np.all(ticks[:, 1] >= 0) and np.all(ticks[:, 1] <= ticks[:, 0])
+    if platform.machine() in ("x86_64", "AMD64"):
+        assert np.all(ticks[:, 0] > 0)
+    loops, _ = _run(SPHEROIDS, 300, 2, teams=False)
+    assert loops.team_ticks.shape == (0, 2)
+
+
+@pytest.mark.parametrize("scene", [SPHERES, SPHEROIDS], ids=["spheres", "spheroids"])
+def test_more_blocks_than_threads_run_one_after_another_with_the_same_bits(scene):
+    """``System.blocks = 2`` on one thread: the force sum cut in two blocks,
+    run in turn without a team (no thread for a second task), the same bits
+    as one block (what ``tests/thread_bench.py`` times as the cost of the
+    cut)."""
+    one, _ = _run(scene, 200, 1, teams=True)
+    previous = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        cut = System.create(scene)
+        cut.blocks = 2
+        cut.advance_steps(200)
+        scratch = cut._step_scratch()
+    finally:
+        numba.set_num_threads(previous)
+    assert scratch.bounds.shape[0] == 3 and scratch.team.shape[0] == 0
+    _assert_same(one, cut)

@@ -13,11 +13,21 @@ kind and round.
 
 Then the engine at ``--N`` (1024), one state per ``alpha`` after
 ``--warmup-strain``: copies of it stepped in turn, ``--steps`` a round, on
-one thread, on two threads with one parallel loop per stage (``System.teams``
-false) and on two threads as a team (``integrate.team_task``). One JSON line
-per timing (particle-steps per second, wall time), then one per ``alpha``
-with the medians over rounds of each round's speed-ups (docs/performance.md,
-"Threads"). All three give the same bits, which is checked.
+one thread, on one thread with the force sum cut in the two blocks of two
+threads (``System.blocks``), on two threads with one parallel loop per
+stage (``System.teams`` false) and on two threads as a team
+(``integrate.team_task``). One JSON line per timing (particle-steps per
+second, wall time; for the team each task's share of its time spent
+waiting at barriers), then one per ``alpha`` with the medians over rounds
+of each round's speed-ups (docs/performance.md, "Threads"). All four give
+the same bits, which is checked.
+
+The cut on one thread does the work of two threads without a second
+thread: ``cut_cost``, its time over one thread's, is what cutting the sum
+adds (the crossing pairs listed twice, their terms stored and read back),
+so ``2 / cut_cost`` is the most two threads can give on this engine; a
+team below it lost the rest to waiting (the wait shares) or to threads
+that ran slower together than alone (the machine).
 """
 import argparse
 import json
@@ -28,6 +38,7 @@ import numba
 import numpy as np
 
 from engine import Scene, System
+from engine.bench import team_wait_share
 from engine.jit import kernel
 
 
@@ -91,8 +102,8 @@ def main():
     if numba.config.NUMBA_NUM_THREADS < 2:
         parser.error("run with NUMBA_NUM_THREADS=2 (numba has one thread)")
     probe(args.rounds)
-    ways = {"one thread": (1, False), "two threads, loops": (2, False),
-            "two threads, team": (2, True)}
+    ways = {"one thread": (1, None, False), "one thread, two blocks": (1, 2, False),
+            "two threads, loops": (2, None, False), "two threads, team": (2, None, True)}
     for alpha in args.alpha or [1.0, 1.02, 2.0]:
         numba.set_num_threads(1)
         scene = Scene(N=args.N, alpha=alpha, phi=args.phi, gammadot=args.gammadot)
@@ -102,9 +113,10 @@ def main():
         speeds = {name: [] for name in ways}
         for round_ in range(args.rounds):
             ends = {}
-            for name, (threads, teams) in ways.items():
+            for name, (threads, blocks, teams) in ways.items():
                 numba.set_num_threads(threads)
                 system = System(scene, state)
+                system.blocks = blocks
                 system.teams = teams
                 system.compile_kernels()
                 started = time.perf_counter()
@@ -113,14 +125,19 @@ def main():
                 speed = args.N * args.steps / elapsed
                 speeds[name].append(speed)
                 ends[name] = system.state()
-                print(json.dumps({"alpha": alpha, "round": round_, "way": name,
-                                  "particle_steps_per_second": speed,
-                                  "seconds": elapsed}), flush=True)
+                line = {"alpha": alpha, "round": round_, "way": name,
+                        "particle_steps_per_second": speed, "seconds": elapsed}
+                if teams:
+                    line["wait_share"] = team_wait_share(system.team_ticks,
+                                                         np.zeros((0, 2)))
+                print(json.dumps(line), flush=True)
             same = all(np.array_equal(ends[name][key], ends["one thread"][key])
                        for name in ways for key in ("pos", "vel", "omega", "quat"))
             if not same:
-                raise SystemExit(f"alpha {alpha}: the three ways ended with different bits")
+                raise SystemExit(f"alpha {alpha}: the four ways ended with different bits")
         one = speeds["one thread"]
+        cut_cost = statistics.median(
+            o / c for o, c in zip(one, speeds["one thread, two blocks"]))
         print(json.dumps({
             "summary": True, "alpha": alpha, "N": args.N, "phi": args.phi,
             "median_speed": {name: statistics.median(v) for name, v in speeds.items()},
@@ -128,6 +145,7 @@ def main():
                 l / o for l, o in zip(speeds["two threads, loops"], one)),
             "team_over_one": statistics.median(
                 t / o for t, o in zip(speeds["two threads, team"], one)),
+            "cut_cost": cut_cost, "most_two_threads_give": 2.0 / cut_cost,
             "team_over_loops": statistics.median(
                 t / l for t, l in zip(speeds["two threads, team"],
                                       speeds["two threads, loops"]))}), flush=True)
