@@ -129,7 +129,8 @@ def geometry_pass(pairs, config, bodies, params, scratch, spheroid):
         window, result, outcome = lanes.columns, lanes.result, lanes.outcome
         for window_start in range(0, count, PAIR_WINDOW):
             solves, _ = solve_pair_window((window_start, min(window_start + PAIR_WINDOW, count)),
-                                          n, pairs, config, bodies, params, scratch, lanes)
+                                          n, False, pairs, config, bodies, params, scratch,
+                                          lanes)
             for m in range(solves):
                 geometry = window_geometry(m, window, result, outcome)
                 iterations += geometry[11]

@@ -449,7 +449,8 @@ def new_pair_window():
 
 
 @kernel(inline="always")
-def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, lanes):
+def solve_pair_window(span, block_end, holds_crossing, pairs, config, bodies, params,
+                      scratch, lanes):
     """Listed pairs ``span[0] .. span[1] - 1`` (at most ``PAIR_WINDOW``) up
     to their contact geometry, in the ``records.PairWindow`` ``lanes``.
     Returns ``(solves, visits)``: ``lanes.visit[:visits]`` are the pairs a
@@ -458,17 +459,22 @@ def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, l
     (``scratch.touching``); the own ones are, in the same order,
     ``lanes.solve[:solves]``, and the ``m``-th of them has its separation
     and image in ``lanes.columns`` and its solve in ``lanes.result`` and
-    ``lanes.outcome`` (read them with ``window_geometry``).
+    ``lanes.outcome`` (read them with ``window_geometry``). Only where
+    ``holds_crossing`` (a constant at each call: the rows of a block that
+    ends below ``N``) can a partner lie at ``block_end`` or above.
 
     Four loops: the cheap tests (``pair_separation``) list, without a
-    branch, the pairs that may touch and the entries to visit; the pairs
-    that may touch are copied into the columns; ``contact.
+    branch on the data, the pairs that may touch and the entries to visit;
+    the pairs that may touch are copied into the columns; ``contact.
     spheroid_contact_window`` solves them in vector lanes; the rare pair it
     leaves is solved by ``contact.spheroid_contact``, and every solved pair's
     warm start is updated. Why: the solve of one pair is a chain of
     dependent operations, and whether a pair is near, or needs one iteration
     or two, is a coin toss; lanes without branches do several pairs' work at
-    once (docs/performance.md)."""
+    once (docs/performance.md). A crossing pair skips the tests: the
+    crossing pass made them and solved it (the cut on one thread cost 1.12x
+    one block for ``alpha = 1.02`` with them, 1.06-1.09x without;
+    docs/performance.md, "Threads")."""
     window, solve, visit = lanes.columns, lanes.solve, lanes.visit
     first, partner, touching = pairs.first, pairs.partner, scratch.touching
     pos, axis, offset = config.pos, config.axis, config.offset
@@ -477,20 +483,22 @@ def solve_pair_window(span, block_end, pairs, config, bodies, params, scratch, l
     solves = 0
     visits = 0
     for k in range(span[0], span[1]):
-        own = partner[k] < block_end
+        visit[visits] = k
+        if holds_crossing and partner[k] >= block_end:
+            visits += touching[k]
+            continue
         rx, ry, rz, image_y, near = pair_separation(k, first, partner, pos, axis,
                                                     semi_major, semi_minor, box_length,
                                                     offset, True)
         # Written at the next free column whatever the tests say; kept (the
-        # column advances) only for an own pair that may touch.
+        # column advances) only for a pair that may touch.
         window[WINDOW_SEPARATION, solves] = rx
         window[WINDOW_SEPARATION + 1, solves] = ry
         window[WINDOW_SEPARATION + 2, solves] = rz
         window[_WINDOW_IMAGE_Y, solves] = image_y
         solve[solves] = k
-        visit[visits] = k
-        solves += own & near
-        visits += (own & near) | ((not own) & touching[k])
+        solves += near
+        visits += near
     solve_listed_pairs(solves, pairs, config, bodies, params, lanes)
     return solves, visits
 
@@ -573,16 +581,18 @@ def add_contact_terms(i, j, terms, force, torque):
 
 
 @kernel(inline="always")
-def own_spheroid_pairs(start, end, block_end, pairs, config, bodies, params, scratch,
+def own_spheroid_pairs(start, end, holds_crossing, pairs, config, bodies, params, scratch,
                        capped):
     """The pair pass of ``block_forces`` and ``chunk_forces`` for spheroids:
-    the rows of particles ``start .. end - 1``, their own pairs (partner
-    below ``block_end``: ``end`` for a block, ``N`` for a chunk of the
-    pipelined step) evaluated and added to both members, the stored terms of
-    their crossing pairs (partner from ``block_end`` on) to their first
-    member, every pair at its place in increasing order (the same sums, bit
-    for bit, as a pass pair by pair). Pairs go ``PAIR_WINDOW`` at a time
-    through ``solve_pair_window``. Returns the solver iterations."""
+    the rows of particles ``start .. end - 1``, their own pairs evaluated and
+    added to both members and, where ``holds_crossing`` (a constant: a block
+    that ends below ``N``), the stored terms of their crossing pairs
+    (partner from ``end`` on) to their first member, every pair at its place
+    in increasing order (the same sums, bit for bit, as a pass pair by
+    pair). Without ``holds_crossing`` (one block, the last block, a chunk of
+    the pipelined step) every partner is an own one. Pairs go
+    ``PAIR_WINDOW`` at a time through ``solve_pair_window``. Returns the
+    solver iterations."""
     first, partner = pairs.first, pairs.partner
     pair_force, pair_torque_i = scratch.pair_force, scratch.pair_torque_i
     force, torque, vel, omega = config.force, config.torque, config.vel, config.omega
@@ -593,14 +603,14 @@ def own_spheroid_pairs(start, end, block_end, pairs, config, bodies, params, scr
     rows_end = pairs.row_start[end]
     for window_start in range(pairs.row_start[start], rows_end, PAIR_WINDOW):
         _, visits = solve_pair_window(
-            (window_start, min(window_start + PAIR_WINDOW, rows_end)), block_end, pairs,
-            config, bodies, params, scratch, lanes)
+            (window_start, min(window_start + PAIR_WINDOW, rows_end)), end,
+            holds_crossing, pairs, config, bodies, params, scratch, lanes)
         lane = 0
         for m in range(visits):
             k = visit[m]
             i = np.uint64(first[k])
             j = np.uint64(partner[k])
-            if partner[k] >= block_end:
+            if holds_crossing and partner[k] >= end:
                 force[i, 0] += pair_force[k, 0]
                 force[i, 1] += pair_force[k, 1]
                 force[i, 2] += pair_force[k, 2]
@@ -698,6 +708,14 @@ def own_sphere_pairs(start, end, block_end, pairs, config, bodies, params, scrat
 
 
 @kernel(noinline=True, error_model="numpy")
+def crossing_row_spheroid_pairs(start, end, pairs, config, bodies, params, scratch, capped):
+    """``own_spheroid_pairs`` of a block whose rows hold crossing pairs (it
+    ends below ``N``), compiled on its own: a second copy of the pass
+    inside ``block_forces`` ran one block 3 % slower (tests/tree_ab_bench.py)."""
+    return own_spheroid_pairs(start, end, True, pairs, config, bodies, params, scratch, capped)
+
+
+@kernel(noinline=True, error_model="numpy")
 def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped):
     """Totals of the particles of block ``block`` of ``scratch.bounds`` (see
     the comment above), into ``config.force`` and ``config.torque``: the
@@ -754,7 +772,10 @@ def block_forces(block, pairs, config, bodies, params, scratch, spheroid, capped
         torque[p, 1] = ty
         torque[p, 2] = tz
     if spheroid:
-        return own_spheroid_pairs(start, end, end, pairs, config, bodies, params, scratch,
+        if end < pos.shape[0]:
+            return crossing_row_spheroid_pairs(start, end, pairs, config, bodies, params,
+                                               scratch, capped)
+        return own_spheroid_pairs(start, end, False, pairs, config, bodies, params, scratch,
                                   capped)
     if scratch.sphere_windows:
         return own_sphere_pairs(start, end, end, pairs, config, bodies, params, scratch,
@@ -809,8 +830,8 @@ def chunk_forces(chunk, pairs, config, bodies, params, scratch, spheroid, capped
     start = scratch.bounds[chunk]
     end = scratch.bounds[chunk + 1]
     if spheroid:
-        return own_spheroid_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
-                                  scratch, capped)
+        return own_spheroid_pairs(start, end, False, pairs, config, bodies, params, scratch,
+                                  capped)
     if scratch.sphere_windows:
         return own_sphere_pairs(start, end, pos.shape[0], pairs, config, bodies, params,
                                 scratch, capped)

@@ -17,9 +17,11 @@ import pytest
 
 ENGINE = Path(__file__).resolve().parents[1] / "engine"
 
-#: The scene's flags: they must stay literal arguments of their own for
-#: numba to remove the unused branches (``engine/records.py``).
-FLAGS = {"spheroid", "capped", "heun", "stress", "velocity", "contacts", "energy"}
+#: The scene's flags, and whether a block's rows hold crossing pairs
+#: (``forces.own_spheroid_pairs``): they must stay constant arguments of
+#: their own for numba to remove the unused branches (``engine/records.py``).
+FLAGS = {"spheroid", "capped", "heun", "stress", "velocity", "contacts", "energy",
+         "holds_crossing"}
 
 #: The most arguments a kernel may take besides the flags (records hold the
 #: data), and in all (``measure._pair_row``: five flags, and the row index
