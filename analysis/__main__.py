@@ -206,8 +206,10 @@ def _thread_speedup(args):
     cost.load_speed(args.speed_file)
     print(f"wrote {len(rows)} thread speed-ups into {args.speed_file}")
     rounds = cost.thread_speedup_rounds(lines)
+    waits = cost.thread_round_waits(lines)
     for row in rows:
-        single = rounds[(row["alpha"], row["integrator"], row["N"], row["threads"])]
+        key = (row["alpha"], row["integrator"], row["N"], row["threads"])
+        single = rounds[key]
         line = (f"  alpha {row['alpha']:g} {row['integrator']} N {row['N']}, "
                 f"{row['threads']} threads: {row['speedup']:.3g} (single rounds "
                 f"{min(single):.2f}-{max(single):.2f})")
@@ -216,6 +218,12 @@ def _thread_speedup(args):
                      f"{cost.THREAD_ROUND_SPREAD - 1:.0%}, so the machine's speed changed "
                      "during the runs; measure again on a quiet machine "
                      "(docs/performance.md, \"Re-measuring the speed file\")")
+        idle = [share for share in waits[key] if share is not None]
+        waited = sum(share > cost.TEAM_WAIT_REPORTED for share in idle)
+        if waited:
+            line += (f"; in {waited} of {len(idle)} rounds a thread waited more than "
+                     f"{cost.TEAM_WAIT_REPORTED:.0%} of its time at barriers (up to "
+                     f"{max(idle):.0%}): another ran slower, or its block had less work")
         print(line)
 
 

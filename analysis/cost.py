@@ -270,15 +270,37 @@ def thread_speedup_rounds(bench_lines):
             for n, speeds in sorted(by_threads.items()) if n > 1}
 
 
-def _speeds_by_threads(bench_lines):
+#: A thread of a team that waited more than this share of its time at the
+#: barriers (``team_wait_share`` of ``engine bench``) waited for one that ran
+#: slower than it, or its block had less work: reported per round.
+TEAM_WAIT_REPORTED = 0.1
+
+
+def thread_round_waits(bench_lines):
+    """``{(alpha, integrator, N, threads): [largest team wait share of each
+    round, or None]}`` from the same lines as ``thread_speedups``: the
+    share of its time that the most idle thread of a round's team spent
+    waiting at barriers (``team_wait_share``; ``None`` where the line has
+    none). A team whose threads run at one speed on balanced blocks waits a
+    few per cent."""
+    def largest_wait(record):
+        shares = record.get("team_wait_share")
+        return max(shares) if shares else None
+    return {(*key, n): waits
+            for key, by_threads in _speeds_by_threads(bench_lines, largest_wait)
+            for n, waits in sorted(by_threads.items()) if n > 1}
+
+
+def _speeds_by_threads(bench_lines, value=None):
     """``[((alpha, integrator, N), {threads: [speeds in order]})]``, sorted,
-    of ``engine bench`` JSON lines."""
+    of ``engine bench`` JSON lines; with ``value`` (a function of a line),
+    its values instead of the speeds."""
     measured = {}
     for record in _bench_records(bench_lines):
         key = (float(record["alpha"]), str(record["integrator"]),
                int(record.get("N", REFERENCE_N)))
         measured.setdefault(key, {}).setdefault(int(record.get("threads", 1)), []).append(
-            float(record["particle_steps_per_second"]))
+            float(record["particle_steps_per_second"]) if value is None else value(record))
     return sorted(measured.items())
 
 

@@ -715,3 +715,27 @@ def test_standard_error_is_the_median_over_settings_at_the_reference_N(tmp_path)
     standard = table[table["kind"] == "threshold"].iloc[0]
     for name in OBS:  # median of (2, 1, 1, 1) run errors of strain 8, times sqrt(8)
         assert standard[f"{name}_error"] == pytest.approx(SIGMA1[name])
+
+
+def test_rounds_whose_team_waited_are_reported(tmp_path, capsys):
+    """``team_wait_share`` of the several-thread lines: a round whose most
+    idle thread waited more than ``TEAM_WAIT_REPORTED`` is counted in the
+    printout; lines without it (one thread, or an older bench) count as
+    unknown."""
+    from analysis.__main__ import main
+
+    lines = [json.dumps({"alpha": 2.0, "integrator": "heun", "N": 1024, "threads": t,
+                         "particle_steps_per_second": v, **extra})
+             for t, v, extra in ((1, 2e6, {}), (2, 3.5e6, {"team_wait_share": [0.02, 0.01]}),
+                                 (1, 2e6, {}), (2, 2.6e6, {"team_wait_share": [0.25, 0.0]}),
+                                 (1, 2e6, {}), (2, 3.4e6, {}))]
+    assert cost.thread_round_waits(lines) == {(2.0, "heun", 1024, 2): [0.02, 0.25, None]}
+    bench = tmp_path / "threads.jsonl"
+    bench.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "speed.yaml"
+    out.write_text("speeds: [{alpha: 2.0, integrator: heun, N: 1024, "
+                   "particle_steps_per_second: 1.0e6}]\n")
+    main(["thread-speedup", str(bench), "--command", "c", "--machine", "m",
+          "--speed-file", str(out)])
+    assert "in 1 of 2 rounds a thread waited more than 10% of its time at barriers " \
+           "(up to 25%)" in capsys.readouterr().out
