@@ -23,7 +23,7 @@ of each round's speed-ups (docs/performance.md, "Threads"). All four give
 the same bits, which is checked.
 
 The cut on one thread does the work of two threads without a second
-thread: ``cut_cost``, its time over one thread's, is what cutting the sum
+thread (timed in slices alternating with one block, ``CUT_SLICES``): ``cut_cost``, its time over one thread's, is what cutting the sum
 adds (the crossing pairs listed twice, their terms stored and read back),
 so ``2 / cut_cost`` is the most two threads can give on this engine; a
 team below it lost the rest to waiting (the wait shares) or to threads
@@ -89,6 +89,37 @@ def probe(rounds):
                               "speedup": times[0] / times[1]}), flush=True)
 
 
+#: Slices in which one round times one block and the cut on one thread in
+#: turn, so that a change of the machine's speed falls on both alike.
+CUT_SLICES = 6
+
+
+def timed_round(systems, ways, steps):
+    """Wall time and steps of each way's system in one round: the two ways
+    on one thread in ``CUT_SLICES`` alternating slices, then each on two
+    threads in one go."""
+    seconds = dict.fromkeys(systems, 0.0)
+    done = dict.fromkeys(systems, 0)
+    one_thread = [name for name in systems if ways[name][0] == 1]
+    for slice_ in range(CUT_SLICES):
+        for name in one_thread if slice_ % 2 == 0 else one_thread[::-1]:
+            numba.set_num_threads(1)
+            seconds[name] += _timed(systems[name], steps // CUT_SLICES)
+            done[name] += steps // CUT_SLICES
+    for name in systems:
+        if name not in one_thread:
+            numba.set_num_threads(ways[name][0])
+            seconds[name] = _timed(systems[name], steps)
+            done[name] = steps
+    return seconds, done
+
+
+def _timed(system, steps):
+    started = time.perf_counter()
+    system.advance_steps(steps)
+    return time.perf_counter() - started
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--alpha", type=float, action="append")
@@ -112,22 +143,22 @@ def main():
         state = start.state()
         speeds = {name: [] for name in ways}
         for round_ in range(args.rounds):
-            ends = {}
+            systems = {}
             for name, (threads, blocks, teams) in ways.items():
                 numba.set_num_threads(threads)
-                system = System(scene, state)
+                systems[name] = system = System(scene, state)
                 system.blocks = blocks
                 system.teams = teams
                 system.compile_kernels()
-                started = time.perf_counter()
-                system.advance_steps(args.steps)
-                elapsed = time.perf_counter() - started
-                speed = args.N * args.steps / elapsed
+            seconds, steps = timed_round(systems, ways, args.steps)
+            ends = {}
+            for name, system in systems.items():
+                speed = args.N * steps[name] / seconds[name]
                 speeds[name].append(speed)
                 ends[name] = system.state()
                 line = {"alpha": alpha, "round": round_, "way": name,
-                        "particle_steps_per_second": speed, "seconds": elapsed}
-                if teams:
+                        "particle_steps_per_second": speed, "seconds": seconds[name]}
+                if ways[name][2]:
                     line["wait_share"] = team_wait_share(system.team_ticks,
                                                          np.zeros((0, 2)))
                 print(json.dumps(line), flush=True)
