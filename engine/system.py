@@ -226,7 +226,7 @@ class System:
             team = arguments[5].team
             if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] >= 0:
                 self._count_team_ticks(team)
-            if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] < 0:
+            elif team.shape[0] > 0:
                 # The steps were taken without the team: say so once, and
                 # do not try again.
                 self.teams = False
