@@ -19,6 +19,13 @@ answer only for the engine's own files); ``invalidate_stale_kernels`` also
 deletes cached kernels of other code, so stale files do not pile up. Both run
 once, when ``engine`` is imported, before any kernel is defined.
 
+The kernels of the project's tests and benchmarks (``tests/``) inline engine
+functions too, and numba would keep them compiled against the engine of
+their first run: a test could then pass on a warm cache and fail on a fresh
+clone. Their locators (``TEST_LOCATORS``) stamp them with numba's stamp of
+their own file and the engine's digest, so an edit of either compiles them
+anew.
+
 Tests: tests/test_cache.py (stamps and locators), tests/test_sources.py
 (what the digest ignores), tests/test_cache_determinism.py (same bits
 compiled or loaded).
@@ -78,6 +85,34 @@ class UserWideCacheLocator(_DigestStamp, _numba("UserWideCacheLocator")):
 
 LOCATORS = (UserProvidedCacheLocator, InTreeCacheLocator, UserWideCacheLocator)
 
+#: The project's tests and benchmarks, whose kernels call the engine's.
+TESTS_DIR = PACKAGE_DIR.parent / "tests"
+
+
+class _TestStamp:
+    """A locator mixin for the files of ``TESTS_DIR``: numba's stamp of the
+    file together with the engine's digest."""
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if not Path(py_file).resolve().is_relative_to(TESTS_DIR):
+            return None
+        return super().from_function(py_func, py_file)
+
+    def get_source_stamp(self):
+        return (super().get_source_stamp(), _process_digest())
+
+
+class TestUserProvidedCacheLocator(_TestStamp, _numba("UserProvidedCacheLocator")):
+    """``NUMBA_CACHE_DIR``, when set, for a test's kernel."""
+
+
+class TestInTreeCacheLocator(_TestStamp, _numba("InTreeCacheLocator")):
+    """``tests/__pycache__``, when writable, for a test's kernel."""
+
+
+TEST_LOCATORS = (TestUserProvidedCacheLocator, TestInTreeCacheLocator)
+
 
 @functools.lru_cache(maxsize=1)
 def _process_digest():
@@ -89,7 +124,7 @@ def _process_digest():
 def install():
     """Put the engine's locators first in numba's list (idempotent)."""
     classes = _numba("CacheImpl")._locator_classes
-    for locator in reversed(LOCATORS):
+    for locator in reversed(LOCATORS + TEST_LOCATORS):
         if locator not in classes:
             classes.insert(0, locator)
 

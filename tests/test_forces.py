@@ -497,12 +497,13 @@ def test_solver_state_and_iteration_count():
 
 
 @kernel
-def _windows(end, block_end, pairs, config, bodies, params, scratch, solved, visited,
+def _windows(end, holds_crossing, pairs, config, bodies, params, scratch, solved, visited,
              geometry):
     """``forces.solve_pair_window`` over the rows of particles ``0 .. end -
-    1``, window by window: the pairs it solves (``solved``), those a pass
-    must visit (``visited``) and the solved pairs' geometry (``geometry``,
-    one row each). Returns the counts of both."""
+    1`` as a block that ends at ``end``, window by window: the pairs it
+    solves (``solved``), those a pass must visit (``visited``) and the
+    solved pairs' geometry (``geometry``, one row each). Returns the counts
+    of both."""
     lanes = new_pair_window()
     rows_end = pairs.row_start[end]
     solves_total = 0
@@ -510,8 +511,8 @@ def _windows(end, block_end, pairs, config, bodies, params, scratch, solved, vis
     for window_start in range(0, rows_end, PAIR_WINDOW):
         solves, visits = solve_pair_window((window_start,
                                             min(window_start + PAIR_WINDOW, rows_end)),
-                                           block_end, pairs, config, bodies, params, scratch,
-                                           lanes)
+                                           end, holds_crossing, pairs, config, bodies,
+                                           params, scratch, lanes)
         for m in range(solves):
             solved[solves_total + m] = lanes.solve[m]
             row = window_geometry(m, lanes.columns, lanes.result, lanes.outcome)
@@ -524,19 +525,25 @@ def _windows(end, block_end, pairs, config, bodies, params, scratch, solved, vis
     return solves_total, visits_total
 
 
-def test_pair_windows_visit_every_pair_in_contact_and_solve_as_one_pair_at_a_time():
+@pytest.mark.parametrize("holds_crossing", [True, False],
+                         ids=["rows with crossing pairs", "rows of the last block"])
+def test_pair_windows_visit_every_pair_in_contact_and_solve_as_one_pair_at_a_time(
+        holds_crossing):
     """``forces.solve_pair_window`` (the spheroid block pass's cheap tests,
     branch-free lists and vectorised solves) lists every own pair in contact,
     by an unscreened solve, and every crossing pair marked ``touching``, in
     increasing order, and drops pairs that overlap as bounding spheres but
     are apart; and every pair it solves has, bit for bit, the geometry and
-    warm start ``contact.spheroid_contact`` gives it alone."""
+    warm start ``contact.spheroid_contact`` gives it alone. For a block
+    that ends below ``N`` (its rows hold crossing pairs) and for the last
+    block (they hold none: the loop without the crossing branch)."""
     from engine import Scene, System
     system = System.create(Scene(N=128, alpha=2.0, phi=0.72, gammadot=1e-3, dt=0.05))
     p = system.particles
     first, partner, n = system._first, system.partner, system.scene.N
     axis = system.axis
-    end = n // 2  # particles from end on play another block: their pairs cross
+    # particles from end on play another block: their pairs cross
+    end = n // 2 if holds_crossing else n
     rows_end = system.row_start[end]  # the pairs of the rows of particles 0 .. end - 1
     rng = np.random.default_rng(3)
     touching = rng.random(first.shape[0]) < 0.5
@@ -546,7 +553,8 @@ def test_pair_windows_visit_every_pair_in_contact_and_solve_as_one_pair_at_a_tim
     solved = np.zeros(rows_end, dtype=np.int64)
     visited = np.zeros(rows_end, dtype=np.int64)
     geometry = np.zeros((rows_end, 12))
-    solves, visits = _windows(end, end, pairs, system._configuration()._replace(axis=axis),
+    solves, visits = _windows(end, holds_crossing, pairs,
+                              system._configuration()._replace(axis=axis),
                               system._bodies, system._params, scratch, solved, visited,
                               geometry)
     kept = visited[:visits]
