@@ -48,15 +48,21 @@ def sources_digest(package_dir=PACKAGE_DIR):
     return results_digest(Path(package_dir).parent)
 
 
-class _DigestStamp:
-    """A locator mixin for the engine's files: the stamp is the digest of the
-    code (not the file's bytes), the name has no line number."""
+class _ForFilesUnder:
+    """A locator mixin that answers only for the files under ``directory``."""
+    directory = None
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if not Path(py_file).resolve().is_relative_to(PACKAGE_DIR):
+        if not Path(py_file).resolve().is_relative_to(cls.directory):
             return None
         return super().from_function(py_func, py_file)
+
+
+class _DigestStamp(_ForFilesUnder):
+    """A locator mixin for the engine's files: the stamp is the digest of the
+    code (not the file's bytes), the name has no line number."""
+    directory = PACKAGE_DIR
 
     def get_source_stamp(self):
         return _process_digest()
@@ -89,15 +95,10 @@ LOCATORS = (UserProvidedCacheLocator, InTreeCacheLocator, UserWideCacheLocator)
 TESTS_DIR = PACKAGE_DIR.parent / "tests"
 
 
-class _TestStamp:
+class _TestStamp(_ForFilesUnder):
     """A locator mixin for the files of ``TESTS_DIR``: numba's stamp of the
     file together with the engine's digest."""
-
-    @classmethod
-    def from_function(cls, py_func, py_file):
-        if not Path(py_file).resolve().is_relative_to(TESTS_DIR):
-            return None
-        return super().from_function(py_func, py_file)
+    directory = TESTS_DIR
 
     def get_source_stamp(self):
         return (super().get_source_stamp(), _process_digest())
