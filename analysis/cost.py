@@ -239,7 +239,7 @@ def thread_speedups(bench_lines):
     JSON lines of one run at one and at several threads: per (alpha,
     integrator, N) the mean speed at each thread count over the mean at one."""
     rows = []
-    for (alpha, integrator, N), by_threads in _speeds_by_threads(bench_lines):
+    for (alpha, integrator, N), by_threads in _by_threads(bench_lines):
         if 1 not in by_threads:
             continue
         one = float(np.mean(by_threads[1]))
@@ -266,7 +266,7 @@ def thread_speedup_rounds(bench_lines):
     have. Their spread says whether the machine kept its speed through the
     runs."""
     return {(*key, n): [several / one for one, several in zip(by_threads[1], speeds)]
-            for key, by_threads in _speeds_by_threads(bench_lines) if 1 in by_threads
+            for key, by_threads in _by_threads(bench_lines) if 1 in by_threads
             for n, speeds in sorted(by_threads.items()) if n > 1}
 
 
@@ -287,14 +287,14 @@ def thread_round_waits(bench_lines):
         shares = record.get("team_wait_share")
         return max(shares) if shares else None
     return {(*key, n): waits
-            for key, by_threads in _speeds_by_threads(bench_lines, largest_wait)
+            for key, by_threads in _by_threads(bench_lines, largest_wait)
             for n, waits in sorted(by_threads.items()) if n > 1}
 
 
-def _speeds_by_threads(bench_lines, value=None):
-    """``[((alpha, integrator, N), {threads: [speeds in order]})]``, sorted,
-    of ``engine bench`` JSON lines; with ``value`` (a function of a line),
-    its values instead of the speeds."""
+def _by_threads(bench_lines, value=None):
+    """``[((alpha, integrator, N), {threads: [values in order]})]``, sorted,
+    of ``engine bench`` JSON lines: the speeds, or with ``value`` (a
+    function of a line) its values."""
     measured = {}
     for record in _bench_records(bench_lines):
         key = (float(record["alpha"]), str(record["integrator"]),

@@ -31,7 +31,7 @@ threads than free cores it does not hold up the task it waits for.
 Each task counts the time it waits at the barriers of a call, and the time
 of the whole call, in the CPU's time-stamp counter (``cycle_counter``):
 what share of a team's time went to waiting says whether its blocks were
-balanced and its threads ran at the same speed (``System.team_cycles``;
+balanced and its threads ran at the same speed (``System.team_ticks``;
 ``tests/thread_bench.py``). Two reads of the counter per barrier, a few
 tens of cycles against the microseconds of a stage.
 """

@@ -34,12 +34,12 @@ from .system import System
 DEFAULT_ALPHAS = (1.0, 1.02, 2.0)
 
 
-def team_wait_share(ticks, ticks_before):
-    """Per task of a team (``System.team_ticks`` now and before the timed
-    steps), the share of its time spent waiting at barriers: a balanced
-    team on threads of equal speed waits little. ``None`` where no team ran
-    or the CPU has no cycle counter (``barrier.cycle_counter``)."""
-    if ticks.shape == ticks_before.shape:
+def team_wait_share(ticks, ticks_before=None):
+    """Per task of a team (``System.team_ticks``, since ``ticks_before``
+    when given), the share of its time spent waiting at barriers: a
+    balanced team on threads of equal speed waits little. ``None`` where no
+    team ran or the CPU has no cycle counter (``barrier.cycle_counter``)."""
+    if ticks_before is not None and ticks.shape == ticks_before.shape:
         ticks = ticks - ticks_before
     if ticks.shape[0] == 0 or not np.all(ticks[:, 0] > 0):
         return None

@@ -473,8 +473,8 @@ def solve_pair_window(span, block_end, holds_crossing, pairs, config, bodies, pa
     or two, is a coin toss; lanes without branches do several pairs' work at
     once (docs/performance.md). A crossing pair skips the tests: the
     crossing pass made them and solved it (the cut on one thread cost 1.12x
-    one block for ``alpha = 1.02`` with them, 1.06-1.09x without;
-    docs/performance.md, "Threads")."""
+    one block for ``alpha = 1.02`` with them, 1.08-1.10x without;
+    docs/performance.md, "What the cut costs, and which thread waits")."""
     window, solve, visit = lanes.columns, lanes.solve, lanes.visit
     first, partner, touching = pairs.first, pairs.partner, scratch.touching
     pos, axis, offset = config.pos, config.axis, config.offset

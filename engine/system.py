@@ -352,8 +352,9 @@ class System:
 
     def _thread_scratch(self):
         """The ``records.Scratch`` of a step with the block plan of the force
-        sum for the current number of numba threads (``forces.block_plan``),
-        made once per neighbour list."""
+        sum in ``_block_count()`` blocks (``forces.block_plan``), with a team
+        where there is a thread for each block; made once per neighbour
+        list."""
         blocks = self._block_count()
         # a team needs a thread for each of its tasks (engine.barrier)
         teamed = 1 < blocks <= numba.get_num_threads() and self.teams

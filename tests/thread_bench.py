@@ -23,11 +23,13 @@ of each round's speed-ups (docs/performance.md, "Threads"). All four give
 the same bits, which is checked.
 
 The cut on one thread does the work of two threads without a second
-thread (timed in slices alternating with one block, ``CUT_SLICES``): ``cut_cost``, its time over one thread's, is what cutting the sum
-adds (the crossing pairs listed twice, their terms stored and read back),
-so ``2 / cut_cost`` is the most two threads can give on this engine; a
-team below it lost the rest to waiting (the wait shares) or to threads
-that ran slower together than alone (the machine).
+thread (timed in slices alternating with one block, ``CUT_SLICES``; the
+steps are rounded down to a multiple of it). ``cut_cost``, its time over
+one thread's, is what cutting the sum adds (the crossing pairs solved in a
+pass of their own, their terms stored and read back), so ``2 / cut_cost``
+is the most two threads can give on this engine; a team below it lost the
+rest to waiting (the wait shares) or to threads that ran slower together
+than alone (the machine).
 """
 import argparse
 import json
@@ -95,15 +97,16 @@ CUT_SLICES = 6
 
 
 def timed_round(systems, ways, steps):
-    """Wall time and steps of each way's system in one round: the two ways
-    on one thread in ``CUT_SLICES`` alternating slices, then each on two
-    threads in one go."""
+    """Wall time and steps of each way's system in one round of ``steps`` (a
+    multiple of ``CUT_SLICES``): the two ways on one thread in
+    ``CUT_SLICES`` alternating slices, then each on two threads in one
+    go."""
     seconds = dict.fromkeys(systems, 0.0)
     done = dict.fromkeys(systems, 0)
     one_thread = [name for name in systems if ways[name][0] == 1]
+    numba.set_num_threads(1)
     for slice_ in range(CUT_SLICES):
         for name in one_thread if slice_ % 2 == 0 else one_thread[::-1]:
-            numba.set_num_threads(1)
             seconds[name] += _timed(systems[name], steps // CUT_SLICES)
             done[name] += steps // CUT_SLICES
     for name in systems:
@@ -133,6 +136,8 @@ def main():
     if numba.config.NUMBA_NUM_THREADS < 2:
         parser.error("run with NUMBA_NUM_THREADS=2 (numba has one thread)")
     probe(args.rounds)
+    # every way takes the same steps, or their end states would differ
+    steps = CUT_SLICES * max(1, args.steps // CUT_SLICES)
     ways = {"one thread": (1, None, False), "one thread, two blocks": (1, 2, False),
             "two threads, loops": (2, None, False), "two threads, team": (2, None, True)}
     for alpha in args.alpha or [1.0, 1.02, 2.0]:
@@ -150,17 +155,16 @@ def main():
                 system.blocks = blocks
                 system.teams = teams
                 system.compile_kernels()
-            seconds, steps = timed_round(systems, ways, args.steps)
+            seconds, done = timed_round(systems, ways, steps)
             ends = {}
             for name, system in systems.items():
-                speed = args.N * steps[name] / seconds[name]
+                speed = args.N * done[name] / seconds[name]
                 speeds[name].append(speed)
                 ends[name] = system.state()
                 line = {"alpha": alpha, "round": round_, "way": name,
                         "particle_steps_per_second": speed, "seconds": seconds[name]}
                 if ways[name][2]:
-                    line["wait_share"] = team_wait_share(system.team_ticks,
-                                                         np.zeros((0, 2)))
+                    line["wait_share"] = team_wait_share(system.team_ticks)
                 print(json.dumps(line), flush=True)
             same = all(np.array_equal(ends[name][key], ends["one thread"][key])
                        for name in ways for key in ("pos", "vel", "omega", "quat"))
