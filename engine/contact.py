@@ -418,6 +418,29 @@ WINDOW_INPUT_ROWS = 14
 WINDOW_RESULTS = 8
 
 
+#: Pairs one vector of ``spheroid_contact_window`` holds (eight float64
+#: lanes with AVX-512, two vectors of four with AVX2). The pairs after the
+#: last whole vector go through LLVM's scalar remainder of the loop, at
+#: about 4.5 times the cost of a lane (Zen 5, one window: 39 pairs 934 ns,
+#: 40 pairs 593 ns, 32 pairs 474 ns), so a caller fills the last vector
+#: (``pad_window``).
+WINDOW_VECTOR = 8
+
+
+@kernel(inline="always")
+def pad_window(window, count):
+    """Fill columns ``count ..`` of a window up to the next multiple of
+    ``WINDOW_VECTOR`` with copies of column 0, and return that multiple:
+    the count to hand ``spheroid_contact_window``, whose lanes are
+    independent, so the copies change no other pair's bits and their
+    results are simply not read. The window needs that many columns."""
+    padded = -(-count // WINDOW_VECTOR) * WINDOW_VECTOR
+    for m in range(count, padded):
+        for row in range(WINDOW_INPUT_ROWS):
+            window[row, m] = window[row, 0]
+    return padded
+
+
 @kernel(inline="always")
 def store_window_result(result, m, solution):
     """``result[8 m .. 8 m + 7]`` = ``solution``, the ``(delta, grad_x,

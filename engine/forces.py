@@ -28,7 +28,7 @@ from .barrier import fetch_add
 from .box import minimum_image
 from .contact import (WINDOW_AXIS_I, WINDOW_AXIS_J, WINDOW_INPUT_ROWS, WINDOW_LAM_START,
                       WINDOW_RESULTS, WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
-                      separated_along_centre_line, sphere_contact, spheroid_contact,
+                      WINDOW_VECTOR, pad_window, separated_along_centre_line, sphere_contact, spheroid_contact,
                       spheroid_contact_window, store_window_result)
 from .jit import kernel
 from .records import TEAM_DEAL, PairWindow
@@ -427,6 +427,8 @@ def cross_block_pair_forces(pairs, config, bodies, params, scratch, spheroid, ca
 PAIR_WINDOW = 64
 # a run of crossing pairs is solved as one window (crossing_pair_share)
 assert PAIR_RUN <= PAIR_WINDOW
+# a window's solves padded to whole vectors fit in it (contact.pad_window)
+assert PAIR_WINDOW % WINDOW_VECTOR == 0
 
 #: Pairs a sphere pass takes at a time when ``scratch.sphere_windows``
 #: (``own_sphere_pairs``): 8 kB of separations, which stay in the L1 cache.
@@ -529,7 +531,9 @@ def solve_listed_pairs(solves, pairs, config, bodies, params, lanes):
         window[WINDOW_SHAPE_J, m] = semi_major[j]
         window[WINDOW_SHAPE_J + 1, m] = semi_minor[j]
         window[WINDOW_LAM_START, m] = pair_lam[k]
-    spheroid_contact_window(window, solves, tolerance, 1.0, result, outcome)
+    # the last vector filled: pairs past it would be solved one at a time
+    spheroid_contact_window(window, pad_window(window, solves), tolerance, 1.0, result,
+                            outcome)
     for m in range(solves):
         if outcome[m] == 0:
             k = solve[m]

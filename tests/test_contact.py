@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from engine.contact import (MAX_NEWTON_ITERATIONS, WINDOW_AXIS_I, WINDOW_AXIS_J,
                             WINDOW_INPUT_ROWS, WINDOW_LAM_START, WINDOW_RESULTS,
                             WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
-                            separated_along_centre_line, sphere_contact, spheroid_contact,
+                            WINDOW_VECTOR, pad_window, separated_along_centre_line, sphere_contact, spheroid_contact,
                             spheroid_contact_window)
 
 #: Production stopping tolerance of the solver on ``lam`` (Scene default).
@@ -580,3 +580,36 @@ def test_window_solve_gives_the_bits_of_the_scalar_solve(pairs):
             if abs(lam_start - pair["lam_ref"]) <= 1e-6]
     assert np.mean(outcome[warm] > 0) > 0.9
     assert settled > count / 2
+
+
+def test_a_window_padded_to_whole_vectors_gives_its_pairs_the_same_bits(pairs):
+    """``pad_window`` fills the columns up to the next multiple of
+    ``WINDOW_VECTOR`` with copies of the first pair, and the padded solve
+    gives the real pairs, bit for bit, what the solve of exactly those pairs
+    gives (whose last ones run in the loop's scalar remainder)."""
+    count = min(len(pairs), 3 * WINDOW_VECTOR) - 3
+    assert count % WINDOW_VECTOR != 0 and count > WINDOW_VECTOR
+    columns = -(-count // WINDOW_VECTOR) * WINDOW_VECTOR
+    window = np.full((WINDOW_INPUT_ROWS, columns), np.nan)
+    for m, pair in enumerate(pairs[:count]):
+        window[WINDOW_SEPARATION:WINDOW_SEPARATION + 3, m] = pair["r"]
+        window[WINDOW_AXIS_I:WINDOW_AXIS_I + 3, m] = pair["ui"]
+        window[WINDOW_AXIS_J:WINDOW_AXIS_J + 3, m] = pair["uj"]
+        window[WINDOW_SHAPE_I:WINDOW_SHAPE_I + 2, m] = pair["ai"], pair["bi"]
+        window[WINDOW_SHAPE_J:WINDOW_SHAPE_J + 2, m] = pair["aj"], pair["bj"]
+        window[WINDOW_LAM_START, m] = pair["lam_ref"]
+    exact = np.ascontiguousarray(window[:, :count])
+    assert pad_window(window, 0) == 0
+    assert pad_window(window, WINDOW_VECTOR) == WINDOW_VECTOR
+    assert np.isnan(window[:, count:]).all()  # nothing written past a whole vector
+    padded = pad_window(window, count)
+    assert padded == columns
+    assert np.array_equal(window[:, count:], np.repeat(window[:, :1], columns - count, axis=1))
+    solved = []
+    for columns_given, solve_count in ((exact, count), (window, padded)):
+        result = np.full(WINDOW_RESULTS * solve_count, np.nan)
+        outcome = np.full(solve_count, -1, dtype=np.int64)
+        spheroid_contact_window(columns_given, solve_count, TOLERANCE, 1.0, result, outcome)
+        solved.append((result[:WINDOW_RESULTS * count], outcome[:count]))
+    assert np.array_equal(solved[0][0].view(np.int64), solved[1][0].view(np.int64))
+    assert np.array_equal(solved[0][1], solved[1][1])
