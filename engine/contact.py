@@ -420,21 +420,28 @@ WINDOW_RESULTS = 8
 
 #: Pairs one vector of ``spheroid_contact_window`` holds (eight float64
 #: lanes with AVX-512, two vectors of four with AVX2). The pairs after the
-#: last whole vector go through LLVM's scalar remainder of the loop, at
-#: about 4.5 times the cost of a lane (Zen 5, one window: 39 pairs 934 ns,
-#: 40 pairs 593 ns, 32 pairs 474 ns), so a caller fills the last vector
+#: last whole vector go through LLVM's scalar remainder of the loop, each at
+#: about the cost of a whole vector (Zen 5, one window, tests/window_bench.py:
+#: 32 pairs 444 ns, 33 pairs 521, 39 pairs 857, 40 pairs 539), so a caller
+#: fills the last vector where more than one pair is left over
 #: (``pad_window``).
 WINDOW_VECTOR = 8
 
 
 @kernel(inline="always")
 def pad_window(window, count):
-    """Fill columns ``count ..`` of a window up to the next multiple of
-    ``WINDOW_VECTOR`` with copies of column 0, and return that multiple:
-    the count to hand ``spheroid_contact_window``, whose lanes are
-    independent, so the copies change no other pair's bits and their
-    results are simply not read. The window needs that many columns."""
-    padded = -(-count // WINDOW_VECTOR) * WINDOW_VECTOR
+    """The count of pairs to hand ``spheroid_contact_window`` for a window
+    of ``count``: where two or more pairs are left past the last whole
+    ``WINDOW_VECTOR``, columns ``count ..`` up to the next multiple are
+    filled with copies of column 0 and that multiple is returned; otherwise
+    ``count`` (one pair alone costs less in the scalar remainder than a
+    vector: 33 pairs padded 574 ns, as given 521). The lanes are
+    independent, so the copies change no other pair's bits, and their
+    results are simply not read. The window needs the columns."""
+    spare = count % WINDOW_VECTOR
+    if spare < 2:
+        return count
+    padded = count - spare + WINDOW_VECTOR
     for m in range(count, padded):
         for row in range(WINDOW_INPUT_ROWS):
             window[row, m] = window[row, 0]

@@ -584,7 +584,8 @@ def test_window_solve_gives_the_bits_of_the_scalar_solve(pairs):
 
 def test_a_window_padded_to_whole_vectors_gives_its_pairs_the_same_bits(pairs):
     """``pad_window`` fills the columns up to the next multiple of
-    ``WINDOW_VECTOR`` with copies of the first pair, and the padded solve
+    ``WINDOW_VECTOR`` with copies of the first pair where two or more are
+    left past a whole vector (one is left as it is), and the padded solve
     gives the real pairs, bit for bit, what the solve of exactly those pairs
     gives (whose last ones run in the loop's scalar remainder)."""
     count = min(len(pairs), 3 * WINDOW_VECTOR) - 3
@@ -601,6 +602,7 @@ def test_a_window_padded_to_whole_vectors_gives_its_pairs_the_same_bits(pairs):
     exact = np.ascontiguousarray(window[:, :count])
     assert pad_window(window, 0) == 0
     assert pad_window(window, WINDOW_VECTOR) == WINDOW_VECTOR
+    assert pad_window(window, WINDOW_VECTOR + 1) == WINDOW_VECTOR + 1
     assert np.isnan(window[:, count:]).all()  # nothing written past a whole vector
     padded = pad_window(window, count)
     assert padded == columns
