@@ -435,9 +435,10 @@ def pad_window(window, count):
     ``WINDOW_VECTOR``, columns ``count ..`` up to the next multiple are
     filled with copies of column 0 and that multiple is returned; otherwise
     ``count`` (one pair alone costs less in the scalar remainder than a
-    vector: 33 pairs padded 574 ns, as given 521). The lanes are
-    independent, so the copies change no other pair's bits, and their
-    results are simply not read. The window needs the columns."""
+    vector: 33 pairs padded to 40, 574 ns, against 521 as given). The
+    lanes are independent, so the copies change no other pair's bits,
+    and their results are simply not read. The window needs the columns
+    (test: ``test_a_window_padded_to_whole_vectors_gives_its_pairs_the_same_bits``)."""
     spare = count % WINDOW_VECTOR
     if spare < 2:
         return count

@@ -28,8 +28,9 @@ from .barrier import fetch_add
 from .box import minimum_image
 from .contact import (WINDOW_AXIS_I, WINDOW_AXIS_J, WINDOW_INPUT_ROWS, WINDOW_LAM_START,
                       WINDOW_RESULTS, WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
-                      WINDOW_VECTOR, pad_window, separated_along_centre_line, sphere_contact, spheroid_contact,
-                      spheroid_contact_window, store_window_result)
+                      WINDOW_VECTOR, pad_window, separated_along_centre_line,
+                      sphere_contact, spheroid_contact, spheroid_contact_window,
+                      store_window_result)
 from .jit import kernel
 from .records import TEAM_DEAL, PairWindow
 
@@ -512,7 +513,8 @@ def solve_listed_pairs(solves, pairs, config, bodies, params, lanes):
     geometry (the last three loops of ``solve_pair_window``): their axes,
     semi-axes and warm starts copied into the columns, the vector solve
     (``contact.spheroid_contact_window``), the scalar solve of the pairs it
-    leaves, and the warm starts of all updated."""
+    leaves, and the warm starts of all updated. The vector solve gets the
+    count padded to whole vectors (``contact.pad_window``)."""
     window, result, outcome, solve = (lanes.columns, lanes.result, lanes.outcome,
                                       lanes.solve)
     first, partner, pair_lam = pairs.first, pairs.partner, pairs.lam

@@ -26,8 +26,8 @@ from scipy.spatial.transform import Rotation
 from engine.contact import (MAX_NEWTON_ITERATIONS, WINDOW_AXIS_I, WINDOW_AXIS_J,
                             WINDOW_INPUT_ROWS, WINDOW_LAM_START, WINDOW_RESULTS,
                             WINDOW_SEPARATION, WINDOW_SHAPE_I, WINDOW_SHAPE_J,
-                            WINDOW_VECTOR, pad_window, separated_along_centre_line, sphere_contact, spheroid_contact,
-                            spheroid_contact_window)
+                            WINDOW_VECTOR, pad_window, separated_along_centre_line,
+                            sphere_contact, spheroid_contact, spheroid_contact_window)
 
 #: Production stopping tolerance of the solver on ``lam`` (Scene default).
 TOLERANCE = 1e-10
