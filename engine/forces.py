@@ -221,20 +221,25 @@ def contact_force_torques(i, j, geometry, vel, omega, shear_velocity, params, ca
 # loop).
 
 
-#: What a crossing pair costs the block whose rows hold it, as a share of
-#: what an own pair costs, where the block's pass takes its rows in windows
-#: (spheroids, ``solve_pair_window``; spheres from
-#: ``system.SPHERE_WINDOW_MIN_N``, ``own_sphere_pairs``): the cheap tests,
-#: which a window runs on every pair before it drops the crossing ones,
-#: against the tests, the solve and the terms of an own pair (0.21-0.30 in
-#: the breakdown of a step, docs/performance.md). The crossing pairs' own
-#: work is shared out by ``cross_block_pair_forces`` (or dealt, in a team)
-#: and weighs on no cut.
-CROSSING_ROW_COST = 0.25
-#: What a crossing pair costs each of its two blocks where the block passes
-#: compute it themselves (spheres pair by pair, ``block_forces``): a contact
-#: and half its additions, about an own pair.
-COMPUTED_CROSSING_COST = 1.0
+#: What a crossing pair costs the block whose rows hold it and the block of
+#: its other member, as shares of what an own pair costs, where the block's
+#: pass takes its rows in windows (spheroids, ``solve_pair_window``; spheres
+#: from ``system.SPHERE_WINDOW_MIN_N``, ``own_sphere_pairs``): in the rows the
+#: pair's place in a window and the addition of its stored terms, in the
+#: columns the addition of its stored terms, against the tests, the solve
+#: and the terms of an own pair. The crossing pairs' own work is shared out
+#: by ``cross_block_pair_forces`` (or dealt, in a team) and weighs on no cut.
+#: Measured as the costs at which the cut falls where both blocks' parts of
+#: a step take the same time on one thread (tests/cut_balance_bench.py,
+#: docs/performance.md, "Where the cut balances"); only the difference of
+#: the two moves the cut, so the columns' share is folded into the rows'.
+WINDOWED_CROSSING_COSTS = (0.2, 0.0)
+#: The same where the block passes compute a crossing pair themselves
+#: (spheres pair by pair, ``block_forces``): a contact and half its
+#: additions in each block, about an own pair; the other member's block
+#: finds it through its columns, which costs a tenth more (measured as
+#: above).
+COMPUTED_CROSSING_COSTS = (1.0, 1.1)
 #: Rounds of ``block_plan``'s cut: each moves it by the costs under the last.
 CUT_ROUNDS = 3
 
@@ -249,9 +254,9 @@ def block_plan(first, partner, n, blocks, crossing_costs):
 
     The work of a block is its own pairs plus, for each crossing pair,
     ``crossing_costs[0]`` if its rows hold it (the block of its first
-    member) and ``crossing_costs[1]`` if not (``CROSSING_ROW_COST`` and 0
-    where crossing pairs are computed apart, ``COMPUTED_CROSSING_COST``
-    twice where both blocks compute them); starting from equal sizes, each of
+    member) and ``crossing_costs[1]`` if not (``WINDOWED_CROSSING_COSTS``
+    where crossing pairs are computed apart, ``COMPUTED_CROSSING_COSTS``
+    where both blocks compute them); starting from equal sizes, each of
     ``CUT_ROUNDS`` rounds moves each cut halfway to where the running sum of
     the work, reckoned with the last round's blocks, reaches ``b / blocks``
     of the total. Why: pairs are listed in the row of their lower-numbered member,

@@ -21,7 +21,8 @@ import numpy as np
 
 from . import barrier, integrate, neighbours, specialise
 from .box import wrap_positions
-from .forces import COMPUTED_CROSSING_COST, CROSSING_ROW_COST, block_plan, elastic_energy
+from .forces import (COMPUTED_CROSSING_COSTS, WINDOWED_CROSSING_COSTS, block_plan,
+                     elastic_energy)
 from .particles import Particles
 from .records import (TEAM_TASK_TICKS, TEAM_TASK_WAITED, TEAM_TASK_WORDS, TEAM_WORDS, Bodies,
                       Configuration, PairList, Params, Variant, new_scratch)
@@ -365,8 +366,7 @@ class System:
             # sphere pass pair by pair computes them itself, in both blocks,
             # so none are left for a crossing pass (forces.block_forces).
             windowed = self.variant.spheroid or self.sphere_windows
-            costs = ((CROSSING_ROW_COST, 0.0) if windowed else
-                     (COMPUTED_CROSSING_COST, COMPUTED_CROSSING_COST))
+            costs = WINDOWED_CROSSING_COSTS if windowed else COMPUTED_CROSSING_COSTS
             bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks,
                                           costs)
             if not windowed:

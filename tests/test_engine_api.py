@@ -9,7 +9,7 @@ import pytest
 
 from engine import Scene, System
 from engine import integrate, specialise
-from engine.forces import COMPUTED_CROSSING_COST, CROSSING_ROW_COST, block_plan
+from engine.forces import COMPUTED_CROSSING_COSTS, WINDOWED_CROSSING_COSTS, block_plan
 from engine.records import new_scratch
 
 SPHERES = Scene(N=128, alpha=1.0, phi=0.62, gammadot=1e-2, dt=0.05)
@@ -53,7 +53,7 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
         block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks,
-                                            (CROSSING_ROW_COST, 0.0))
+                                            WINDOWED_CROSSING_COSTS)
         assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
         assert np.all(np.diff(block_bounds) >= 1)
         block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
@@ -76,8 +76,7 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
 
 
 @pytest.mark.parametrize("alpha", [1.0, 2.0])
-@pytest.mark.parametrize("costs", [(CROSSING_ROW_COST, 0.0),
-                                   (COMPUTED_CROSSING_COST, COMPUTED_CROSSING_COST)],
+@pytest.mark.parametrize("costs", [WINDOWED_CROSSING_COSTS, COMPUTED_CROSSING_COSTS],
                          ids=["crossing pass", "computed by both blocks"])
 def test_thread_blocks_are_cut_to_equal_work(alpha, costs):
     """Pairs are listed in the row of their lower-numbered member, so the
