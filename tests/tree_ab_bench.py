@@ -15,7 +15,10 @@ rounds of about the same work, timed by process CPU time. Prints one JSON
 line per ``N``: the fastest and the median ns per particle-step of each
 tree and the median over the rounds of base / this (above 1: this tree is
 faster), and whether the two copies ended in the same positions, bit for bit
-(they should, unless the change alters the order of the sums).
+(they should, unless the change alters the order of the sums). With
+``--blocks 2 --threads 1`` both copies cut the force sum as two threads
+would and do both blocks' work on one thread: a change to the cut's own
+work, timed without a second thread's noise.
 """
 import argparse
 import importlib.util
@@ -50,6 +53,9 @@ def main():
     parser.add_argument("--seconds", type=float, default=1.0,
                         help="about this much work per copy and round")
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--blocks", type=int, default=None,
+                        help="cut the force sum in this many blocks (System.blocks): "
+                             "with --threads 1, the cut's work on one thread")
     args = parser.parse_args()
     numba.set_num_threads(args.threads)
     base = load_engine(args.base)
@@ -64,6 +70,7 @@ def main():
         steps = max(20, int(args.seconds * 1e9 / (guess * n)))
         for tree, package in (("base", base), ("this", engine)):
             system = package.System(package.Scene(**fields), state)
+            system.blocks = args.blocks
             system.compile_kernels()
             system.advance_steps(20)
             copies.append((tree, n, system, steps))
@@ -77,7 +84,8 @@ def main():
         base_times, these = times[("base", n)], times[("this", n)]
         pair = [system for _, m, system, _ in copies if m == n]
         print(json.dumps({
-            "alpha": args.alpha, "N": n, "threads": args.threads, "rounds": args.rounds,
+            "alpha": args.alpha, "N": n, "threads": args.threads, "blocks": args.blocks,
+            "rounds": args.rounds,
             "base_ns_min": round(min(base_times), 1),
             "this_ns_min": round(min(these), 1),
             "base_ns_median": round(float(np.median(base_times)), 1),
