@@ -245,9 +245,11 @@ CUT_ROUNDS = 3
 
 
 @kernel
-def block_plan(first, partner, n, blocks, crossing_costs):
-    """Cut ``n`` particles into ``blocks`` contiguous blocks of about equal
-    work. Returns ``(block_bounds, crossing)``: block ``b`` is particles
+def block_plan(first, partner, n, blocks, crossing_costs, shares):
+    """Cut ``n`` particles into ``blocks`` contiguous blocks, block ``b``
+    with about ``shares[b]`` of the work (``shares`` sum to 1: equal, or
+    for a team whose threads ran at different speeds ``System.team_shares``).
+    Returns ``(block_bounds, crossing)``: block ``b`` is particles
     ``block_bounds[b] .. block_bounds[b+1] - 1`` (at least one each), and
     ``crossing`` lists, in increasing order, the pairs whose members lie in
     different blocks.
@@ -256,17 +258,23 @@ def block_plan(first, partner, n, blocks, crossing_costs):
     ``crossing_costs[0]`` if its rows hold it (the block of its first
     member) and ``crossing_costs[1]`` if not (``WINDOWED_CROSSING_COSTS``
     where crossing pairs are computed apart, ``COMPUTED_CROSSING_COSTS``
-    where both blocks compute them); starting from equal sizes, each of
-    ``CUT_ROUNDS`` rounds moves each cut halfway to where the running sum of
-    the work, reckoned with the last round's blocks, reaches ``b / blocks``
-    of the total. Why: pairs are listed in the row of their lower-numbered member,
-    so the first block's rows hold every pair that crosses the cut between
-    two blocks, and at equal sizes it screened half as many pairs again as
-    the second (``alpha = 2``, ``N = 1024``). The cut does not change a bit
-    of the result (``tests/test_engine_api.py``)."""
+    where both blocks compute them). Starting from sizes in the ratio of
+    the shares, each of ``CUT_ROUNDS`` rounds moves each cut halfway to
+    where the running sum of the work, reckoned with the last round's
+    blocks, reaches ``shares[0] + ... + shares[b - 1]`` of the total. Why:
+    pairs are listed in the row of their lower-numbered member, so the
+    first block's rows hold every pair that crosses the cut between two
+    blocks, and at equal sizes it screened half as many pairs again as the
+    second (``alpha = 2``, ``N = 1024``). The cut does not change a bit of
+    the result (``tests/test_engine_api.py``)."""
     bounds = np.empty(blocks + 1, dtype=np.int64)
-    for b in range(blocks + 1):
-        bounds[b] = -((-b * n) // blocks)  # ceil(b n / blocks)
+    bounds[0] = 0
+    below = 0.0
+    for b in range(1, blocks):
+        below += shares[b - 1]
+        bounds[b] = min(max(np.int64(np.rint(n * below)), bounds[b - 1] + 1),
+                        n - (blocks - b))
+    bounds[blocks] = n
     block_of = np.empty(n, dtype=np.int64)
     work = np.zeros(n + 1)
     for _ in range(CUT_ROUNDS if blocks > 1 else 0):
@@ -284,8 +292,10 @@ def block_plan(first, partner, n, blocks, crossing_costs):
         for i in range(n):
             work[i + 1] += work[i]  # the work of particles 0 .. i
         particle = 0
+        below = 0.0
         for b in range(1, blocks):
-            share = work[n] * b / blocks
+            below += shares[b - 1]
+            share = work[n] * below
             while particle < n and work[particle] < share:
                 particle += 1
             # Halfway to the new cut: moving the cut moves pairs between

@@ -32,6 +32,18 @@ from .scene import Scene
 #: a step (see ``neighbours.needs_rebuild``).
 REBUILD_MARGIN_FRACTION = 0.1
 
+#: A team's cut follows the speeds its threads ran at (``System._follow_team``):
+#: a call of at least ``SHARE_MIN_STEPS`` steps moves each block's share of
+#: the work ``SHARE_STEP`` of the way to what the call's waits say its
+#: thread could do; shares stay within ``SHARE_LIMIT`` times equal; a share
+#: that has moved by ``REPLAN_SHARE_CHANGE`` from the one the cut was made
+#: with has the cut made anew before the next call (else at the next
+#: rebuild). Where the cut falls changes no bit (``forces.block_plan``).
+SHARE_MIN_STEPS = 50
+SHARE_STEP = 0.5
+SHARE_LIMIT = 1.5
+REPLAN_SHARE_CHANGE = 0.01
+
 #: Particles from which ``System`` numbers the particles anew along space at
 #: every neighbour rebuild of a run (``neighbours.species_order``): below it
 #: a step's data fit in a core's L2 cache and the numbering matters little
@@ -159,6 +171,10 @@ class System:
         #: waiting; empty before a team ran, zeros where the CPU has no
         #: counter.
         self.team_ticks = np.zeros((0, 2), dtype=np.int64)
+        #: Each block's share of the work in a team's cut, as the team's
+        #: waits have measured its thread's speed (``_follow_team``); ``None``
+        #: for equal shares.
+        self.team_shares = None
 
         # Symmetry axes of the current state, kept by the kernels.
         self._axis = np.zeros((n, 3))
@@ -226,7 +242,7 @@ class System:
                 integrate.step_entry_point(*arguments)(*arguments)
             team = arguments[5].team
             if team.shape[0] > 0 and team[integrate.TEAM_COUNTER] >= 0:
-                self._count_team_ticks(team)
+                self._count_team_ticks(team, done)
             elif team.shape[0] > 0:
                 # The steps were taken without the team: say so once, and
                 # do not try again.
@@ -243,13 +259,51 @@ class System:
             if rebuild:
                 self.rebuild_neighbours(renumber=self.renumbers)
 
-    def _count_team_ticks(self, team):
-        """Add the ticks a team's call left in ``team`` to ``team_ticks``."""
+    def _count_team_ticks(self, team, steps):
+        """Add the ticks a team's call of ``steps`` steps left in ``team`` to
+        ``team_ticks``, and let the cut follow them (``_follow_team``)."""
         words = team[TEAM_WORDS:].reshape(-1, TEAM_TASK_WORDS)
         ticks = words[:, [TEAM_TASK_TICKS, TEAM_TASK_WAITED]]
         if self.team_ticks.shape != ticks.shape:
             self.team_ticks = np.zeros_like(ticks)
         self.team_ticks += ticks
+        if steps >= SHARE_MIN_STEPS:
+            self._follow_team(ticks)
+
+    def _follow_team(self, ticks):
+        """Move ``team_shares`` towards the speeds at which a team's threads
+        ran in one call (``ticks``: per task, the call's counter ticks and
+        those it waited), and drop the team's cut if it is now out of date.
+
+        Block ``b`` had share ``s_b`` of the work and its task worked
+        ``1 - w_b`` of the call (``w_b`` its waits): it could have done
+        ``s_b / (1 - w_b)`` in the time, and the new shares are those,
+        normalised, taken ``SHARE_STEP`` of the way. Why: the tasks of a team
+        wait for the slowest, and where two threads do not run at one speed
+        (two vCPUs on one core, another process on one of them) an equal cut
+        leaves the faster waiting; the engine's own model of the work is
+        measured on one thread (``forces.WINDOWED_CROSSING_COSTS``)."""
+        planned = self._team_plan
+        total = ticks[:, 0].astype(float)
+        if planned is None or planned.shape[0] != ticks.shape[0] or np.any(total <= 0):
+            return  # another cut, or no cycle counter
+        # a task that waited nearly all the call counts as having worked 5 %
+        worked = np.maximum(1.0 - ticks[:, 1] / total, 0.05)
+        could = planned / worked
+        start = self.team_shares
+        if start is None or start.shape != planned.shape:
+            start = planned
+        shares = start + SHARE_STEP * (could / could.sum() - start)
+        # drawn towards equal shares until within the limits (the sum stays 1)
+        equal = 1.0 / shares.shape[0]
+        deviation = shares / equal - 1.0
+        most = max(1.0, deviation.max() / (SHARE_LIMIT - 1.0),
+                   -deviation.min() / (1.0 - 1.0 / SHARE_LIMIT))
+        self.team_shares = equal * (1.0 + deviation / most)
+        if np.abs(self.team_shares - planned).max() > REPLAN_SHARE_CHANGE:
+            self._block_scratch = {key: scratch for key, scratch in
+                                   self._block_scratch.items() if scratch.team.shape[0] == 0}
+            self._team_plan = None
 
     def compile_kernels(self):
         """Compile, or load from numba's cache, the kernels ``advance_steps``
@@ -341,11 +395,13 @@ class System:
         self._col_start, self._col_pair, self._first = neighbours.transpose_pairs(
             self.row_start, self.partner, self.scene.N)
         # The scratch of a step for this list (records.Scratch), the block
-        # plan per thread count.
+        # plan per thread count, and the shares a team's cut was made with
+        # (_follow_team).
         n = self.scene.N
         self._scratch = new_scratch(n, self.partner.shape[0], np.zeros(2, dtype=np.int64),
                                     np.zeros(0, dtype=np.int64), self.variant.spheroid)
         self._block_scratch = {}
+        self._team_plan = None
 
     def _block_count(self):
         """Blocks of the force sum: ``blocks``, or one per numba thread."""
@@ -367,8 +423,13 @@ class System:
             # so none are left for a crossing pass (forces.block_forces).
             windowed = self.variant.spheroid or self.sphere_windows
             costs = WINDOWED_CROSSING_COSTS if windowed else COMPUTED_CROSSING_COSTS
+            shares = np.full(blocks, 1.0 / blocks)
+            if teamed and self.team_shares is not None and self.team_shares.shape == (blocks,):
+                shares = self.team_shares.copy()
             bounds, crossing = block_plan(self._first, self.partner, self.scene.N, blocks,
-                                          costs)
+                                          costs, shares)
+            if teamed:
+                self._team_plan = shares
             if not windowed:
                 crossing = crossing[:0]
             scratch = self._scratch._replace(

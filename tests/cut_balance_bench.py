@@ -137,7 +137,7 @@ def main():
     swept = 0 if windowed else 1
 
     def plan_cut(costs):
-        return int(block_plan(first, partner, n, 2, costs)[0][1])
+        return int(block_plan(first, partner, n, 2, costs, np.full(2, 0.5))[0][1])
     shares = [round(c, 2) for c in np.arange(0.0, 0.501, 0.05) + (0.0 if windowed else 0.8)]
     plan_cuts = {c: plan_cut((c, engine_costs[1]) if windowed else (engine_costs[0], c))
                  for c in shares}

@@ -53,7 +53,7 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
         force, torque = np.zeros((scene.N, 3)), np.zeros((scene.N, 3))
         lam = system.pair_lam.copy()
         block_bounds, crossing = block_plan(system._first, system.partner, scene.N, blocks,
-                                            WINDOWED_CROSSING_COSTS)
+                                            WINDOWED_CROSSING_COSTS, np.full(blocks, 1 / blocks))
         assert block_bounds[0] == 0 and block_bounds[-1] == scene.N
         assert np.all(np.diff(block_bounds) >= 1)
         block_of = np.searchsorted(block_bounds, np.arange(scene.N), side="right") - 1
@@ -78,25 +78,28 @@ def test_force_sum_is_the_same_for_any_number_of_blocks(scene):
 @pytest.mark.parametrize("alpha", [1.0, 2.0])
 @pytest.mark.parametrize("costs", [WINDOWED_CROSSING_COSTS, COMPUTED_CROSSING_COSTS],
                          ids=["crossing pass", "computed by both blocks"])
-def test_thread_blocks_are_cut_to_equal_work(alpha, costs):
+def test_thread_blocks_are_cut_to_their_shares_of_the_work(alpha, costs):
     """Pairs are listed in the row of their lower-numbered member, so the
     first of two blocks of equal size holds every crossing pair in its rows,
     and a pass in windows tests them once more. ``block_plan`` cuts where
     each block's work, an own pair counting 1 and a crossing pair
     ``costs[0]`` in its rows and ``costs[1]`` in the other member's block,
-    is equal, to within 2 % of the total."""
+    is its share of the total (equal shares, and the unequal ones of a team
+    whose threads ran at different speeds), to within 2 % of the total."""
     system = _run(SPHERES.replace(N=1024, alpha=alpha, phi=0.65), 20, 1)
     first, partner = system._first, system.partner
-    for blocks in (2, 3):
-        bounds, crossing = block_plan(first, partner, 1024, blocks, costs)
+    for shares in ([0.5, 0.5], [1 / 3, 1 / 3, 1 / 3], [0.6, 0.4], [0.25, 0.45, 0.3]):
+        blocks = len(shares)
+        bounds, crossing = block_plan(first, partner, 1024, blocks, costs, np.array(shares))
         block_of = np.searchsorted(bounds, np.arange(1024), side="right") - 1
         own = block_of[first] == block_of[partner]
         work = (np.bincount(block_of[first], weights=np.where(own, 1.0, costs[0]),
                             minlength=blocks)
                 + np.bincount(block_of[partner], weights=np.where(own, 0.0, costs[1]),
                               minlength=blocks))
-        assert work.max() - work.min() < 0.02 * work.sum(), (blocks, work)
-        if costs[1] == 0.0:
+        assert np.abs(work - np.array(shares) * work.sum()).max() < 0.01 * work.sum(), \
+            (shares, work)
+        if costs[1] == 0.0 and shares[0] == 1 / blocks:
             equal = np.diff(np.linspace(0, 1024, blocks + 1).round()).astype(int)
             assert not np.array_equal(np.diff(bounds), equal)  # not the equal cut
         assert np.array_equal(crossing, np.flatnonzero(~own))

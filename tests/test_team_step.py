@@ -126,3 +126,48 @@ def test_more_blocks_than_threads_run_one_after_another_with_the_same_bits(scene
         numba.set_num_threads(previous)
     assert scratch.bounds.shape[0] == 3 and scratch.team.shape[0] == 0
     _assert_same(one, cut)
+
+
+def test_a_team_cut_follows_the_speeds_its_threads_ran_at():
+    """``System._follow_team``: a task that waited a fifth of a call while
+    the other never waited ran on the faster thread, so its block's share
+    of the work moves half the way (``SHARE_STEP``) to what it could have
+    done, ``0.5 / 0.8`` against ``0.5`` normalised; the team's cut is
+    dropped to be made anew. Within ``SHARE_LIMIT`` of equal however long
+    one thread waits, and without a cycle counter (ticks 0) nothing moves."""
+    from engine.system import SHARE_LIMIT, SHARE_STEP
+    system = System.create(SPHEROIDS)
+    system._team_plan = np.array([0.5, 0.5])
+    system._follow_team(np.array([[1000, 200], [1000, 0]]))
+    could = np.array([0.5 / 0.8, 0.5]) / (0.5 / 0.8 + 0.5)
+    np.testing.assert_allclose(system.team_shares, 0.5 + SHARE_STEP * (could - 0.5))
+    assert system._team_plan is None
+    for _ in range(20):
+        system._team_plan = system.team_shares.copy()
+        system._follow_team(np.array([[1000, 990], [1000, 0]]))
+    assert system.team_shares[1] == pytest.approx(0.5 / SHARE_LIMIT)
+    assert system.team_shares.sum() == pytest.approx(1.0)
+    before = system.team_shares.copy()
+    system._team_plan = before.copy()
+    system._follow_team(np.array([[0, 0], [0, 0]]))
+    assert np.array_equal(system.team_shares, before)
+
+
+@needs_two_threads
+def test_a_team_cuts_by_the_shares_it_has_measured():
+    """With ``team_shares`` of 0.6 and 0.4 a team's first block holds more
+    particles than with equal shares; the steps keep the bits of one thread
+    (the cut changes no bit)."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        system = System.create(SPHEROIDS)
+        equal = system._thread_scratch().bounds[1]
+        system.team_shares = np.array([0.6, 0.4])
+        system._block_scratch = {}
+        assert system._thread_scratch().bounds[1] > equal
+        system.advance_steps(100)
+    finally:
+        numba.set_num_threads(previous)
+    one, _ = _run(SPHEROIDS, 100, 1, teams=True)
+    _assert_same(one, system)
