@@ -40,7 +40,7 @@ REBUILD_MARGIN_FRACTION = 0.1
 #: with has the cut made anew before the next call (else at the next
 #: rebuild). Where the cut falls changes no bit (``forces.block_plan``).
 SHARE_MIN_STEPS = 50
-SHARE_STEP = 0.5
+SHARE_STEP = 0.25
 SHARE_LIMIT = 1.5
 REPLAN_SHARE_CHANGE = 0.01
 

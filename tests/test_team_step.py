@@ -131,7 +131,7 @@ def test_more_blocks_than_threads_run_one_after_another_with_the_same_bits(scene
 def test_a_team_cut_follows_the_speeds_its_threads_ran_at():
     """``System._follow_team``: a task that waited a fifth of a call while
     the other never waited ran on the faster thread, so its block's share
-    of the work moves half the way (``SHARE_STEP``) to what it could have
+    of the work moves ``SHARE_STEP`` of the way to what it could have
     done, ``0.5 / 0.8`` against ``0.5`` normalised; the team's cut is
     dropped to be made anew. Within ``SHARE_LIMIT`` of equal however long
     one thread waits, and without a cycle counter (ticks 0) nothing moves."""
