@@ -18,7 +18,9 @@ threads (``System.blocks``), on two threads with one parallel loop per
 stage (``System.teams`` false) and on two threads as a team
 (``integrate.team_task``). One JSON line per timing (particle-steps per
 second, wall time; for the team each task's share of its time spent
-waiting at barriers), then one per ``alpha`` with the medians over rounds
+waiting at barriers, and the block shares its cut has followed, carried
+from round to round as in one long run), then one per ``alpha`` with the
+medians over rounds
 of each round's speed-ups (docs/performance.md, "Threads"). All four give
 the same bits, which is checked.
 
@@ -147,6 +149,7 @@ def main():
         start.advance_strain(args.warmup_strain)
         state = start.state()
         speeds = {name: [] for name in ways}
+        team_shares = None
         for round_ in range(args.rounds):
             systems = {}
             for name, (threads, blocks, teams) in ways.items():
@@ -154,6 +157,10 @@ def main():
                 systems[name] = system = System(scene, state)
                 system.blocks = blocks
                 system.teams = teams
+                if teams:
+                    # the shares the team's cut has followed so far, as in
+                    # one long run (System._follow_team)
+                    system.team_shares = team_shares
                 system.compile_kernels()
             seconds, done = timed_round(systems, ways, steps)
             ends = {}
@@ -165,6 +172,9 @@ def main():
                         "particle_steps_per_second": speed, "seconds": seconds[name]}
                 if ways[name][2]:
                     line["wait_share"] = team_wait_share(system.team_ticks)
+                    team_shares = system.team_shares
+                    if team_shares is not None:
+                        line["team_shares"] = [round(float(x), 3) for x in team_shares]
                 print(json.dumps(line), flush=True)
             same = all(np.array_equal(ends[name][key], ends["one thread"][key])
                        for name in ways for key in ("pos", "vel", "omega", "quat"))
