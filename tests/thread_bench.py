@@ -20,9 +20,8 @@ stage (``System.teams`` false) and on two threads as a team
 second, wall time; for the team each task's share of its time spent
 waiting at barriers, and the block shares its cut has followed, carried
 from round to round as in one long run), then one per ``alpha`` with the
-medians over rounds
-of each round's speed-ups (docs/performance.md, "Threads"). All four give
-the same bits, which is checked.
+medians over rounds of each round's speed-ups (docs/performance.md,
+"Threads"). All four give the same bits, which is checked.
 
 The cut on one thread does the work of two threads without a second
 thread (timed in slices alternating with one block, ``CUT_SLICES``; the
