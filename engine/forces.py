@@ -267,12 +267,14 @@ def block_plan(first, partner, n, blocks, crossing_costs, shares):
     blocks, and at equal sizes it screened half as many pairs again as the
     second (``alpha = 2``, ``N = 1024``). The cut does not change a bit of
     the result (``tests/test_engine_api.py``)."""
+    # the share of the work below cut b: shares[0] + ... + shares[b - 1]
+    below = np.zeros(blocks)
+    for b in range(1, blocks):
+        below[b] = below[b - 1] + shares[b - 1]
     bounds = np.empty(blocks + 1, dtype=np.int64)
     bounds[0] = 0
-    below = 0.0
     for b in range(1, blocks):
-        below += shares[b - 1]
-        bounds[b] = min(max(np.int64(np.rint(n * below)), bounds[b - 1] + 1),
+        bounds[b] = min(max(np.int64(np.rint(n * below[b])), bounds[b - 1] + 1),
                         n - (blocks - b))
     bounds[blocks] = n
     block_of = np.empty(n, dtype=np.int64)
@@ -292,10 +294,8 @@ def block_plan(first, partner, n, blocks, crossing_costs, shares):
         for i in range(n):
             work[i + 1] += work[i]  # the work of particles 0 .. i
         particle = 0
-        below = 0.0
         for b in range(1, blocks):
-            below += shares[b - 1]
-            share = work[n] * below
+            share = work[n] * below[b]
             while particle < n and work[particle] < share:
                 particle += 1
             # Halfway to the new cut: moving the cut moves pairs between
